@@ -1,0 +1,338 @@
+//! `modelDescription.xml`, the GUID and `documentation/index.html`, all generated from a
+//! model's variable table.
+
+use quick_xml::Writer;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, BytesText, Event};
+
+use crate::model::{Causality, LOG_CATEGORIES, Model, Value, Variable};
+use crate::state::fnv1a64;
+
+/// Name and version written as `generationTool`.
+pub const GENERATION_TOOL: &str = concat!("jointdf fmi2-export ", env!("CARGO_PKG_VERSION"));
+
+/// SI base-unit exponents (kg, m, s, rad) of the units this project uses.
+const UNITS: &[(&str, [i32; 4])] = &[
+    ("rad", [0, 0, 0, 1]),
+    ("rad/s", [0, 0, -1, 1]),
+    ("rad/s2", [0, 0, -2, 1]),
+    ("N.m", [1, 2, -2, 0]),
+    ("N.m/rad", [1, 2, -2, -1]),
+    ("N.m.s/rad", [1, 2, -1, -1]),
+    ("N.m/(rad.s)", [1, 2, -3, -1]),
+    ("J", [1, 2, -2, 0]),
+    ("kg", [1, 0, 0, 0]),
+    ("kg.m2", [1, 2, 0, 0]),
+    ("m", [0, 1, 0, 0]),
+    ("m/s2", [0, 1, -2, 0]),
+    ("s", [0, 0, 1, 0]),
+    ("1/s", [0, 0, -1, 0]),
+    ("1", [0, 0, 0, 0]),
+];
+
+/// Formats a Real the way it is written in XML: integers without a fraction, others in
+/// Rust's shortest round-trip form (`0.018`, `1e-8`).
+pub fn fmt_real(x: f64) -> String {
+    if x == x.trunc() && x.abs() < 1e15 {
+        format!("{}", x as i64)
+    } else {
+        format!("{x:?}")
+    }
+}
+
+fn start_value<M>(value: &Value<M>, model: &M) -> String {
+    match value {
+        Value::Real(a) => fmt_real((a.get)(model)),
+        Value::Integer(a) => (a.get)(model).to_string(),
+        Value::Boolean(a) => (a.get)(model).to_string(),
+        Value::String(a) => (a.get)(model),
+    }
+}
+
+fn index_of<M: Model>(name: &str) -> usize {
+    M::variables()
+        .iter()
+        .position(|v| v.name == name)
+        .unwrap_or_else(|| {
+            panic!(
+                "{}: dependency on unknown variable {name}",
+                M::info().model_identifier
+            )
+        })
+        + 1
+}
+
+fn units_used<M: Model>() -> Vec<&'static str> {
+    let mut units: Vec<&'static str> = M::variables().iter().filter_map(|v| v.unit).collect();
+    units.sort_unstable();
+    units.dedup();
+    units
+}
+
+type W = Writer<Vec<u8>>;
+
+fn start(w: &mut W, name: &str, attrs: &[(&str, &str)], empty: bool) {
+    let mut e = BytesStart::new(name);
+    for (k, v) in attrs {
+        e.push_attribute((*k, *v));
+    }
+    let ev = if empty {
+        Event::Empty(e)
+    } else {
+        Event::Start(e)
+    };
+    w.write_event(ev).expect("writing to a Vec cannot fail");
+}
+
+fn end(w: &mut W, name: &str) {
+    w.write_event(Event::End(BytesEnd::new(name)))
+        .expect("writing to a Vec cannot fail");
+}
+
+fn render<M: Model>(guid: &str) -> String {
+    let info = M::info();
+    let defaults = M::new();
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .expect("vec");
+    start(
+        &mut w,
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "2.0"),
+            ("modelName", info.model_name),
+            ("guid", guid),
+            ("description", info.description),
+            ("author", info.author),
+            ("version", info.version),
+            ("generationTool", GENERATION_TOOL),
+            ("variableNamingConvention", "flat"),
+            ("numberOfEventIndicators", "0"),
+        ],
+        false,
+    );
+    let state = if info.can_get_and_set_fmu_state {
+        "true"
+    } else {
+        "false"
+    };
+    start(
+        &mut w,
+        "CoSimulation",
+        &[
+            ("modelIdentifier", info.model_identifier),
+            ("needsExecutionTool", "false"),
+            ("canHandleVariableCommunicationStepSize", "true"),
+            ("canInterpolateInputs", "false"),
+            ("maxOutputDerivativeOrder", "0"),
+            ("canRunAsynchronuously", "false"),
+            ("canBeInstantiatedOnlyOncePerProcess", "false"),
+            ("canNotUseMemoryManagementFunctions", "true"),
+            ("canGetAndSetFMUstate", state),
+            ("canSerializeFMUstate", state),
+            ("providesDirectionalDerivative", "false"),
+        ],
+        true,
+    );
+    start(&mut w, "UnitDefinitions", &[], false);
+    for unit in units_used::<M>() {
+        match UNITS.iter().find(|(u, _)| *u == unit) {
+            Some((_, exps)) => {
+                start(&mut w, "Unit", &[("name", unit)], false);
+                let names = ["kg", "m", "s", "rad"];
+                let vals: Vec<(String, &str)> = exps
+                    .iter()
+                    .zip(names)
+                    .filter(|(e, _)| **e != 0)
+                    .map(|(e, n)| (e.to_string(), n))
+                    .collect();
+                let attrs: Vec<(&str, &str)> = vals.iter().map(|(e, n)| (*n, e.as_str())).collect();
+                start(&mut w, "BaseUnit", &attrs, true);
+                end(&mut w, "Unit");
+            }
+            None => start(&mut w, "Unit", &[("name", unit)], true),
+        }
+    }
+    end(&mut w, "UnitDefinitions");
+    start(&mut w, "LogCategories", &[], false);
+    for (name, description) in LOG_CATEGORIES {
+        start(
+            &mut w,
+            "Category",
+            &[("name", name), ("description", description)],
+            true,
+        );
+    }
+    end(&mut w, "LogCategories");
+    let (stop, step) = (
+        fmt_real(info.default_stop_time),
+        fmt_real(info.default_step_size),
+    );
+    start(
+        &mut w,
+        "DefaultExperiment",
+        &[("startTime", "0"), ("stopTime", &stop), ("stepSize", &step)],
+        true,
+    );
+    start(&mut w, "ModelVariables", &[], false);
+    for (vr, var) in M::variables().iter().enumerate() {
+        w.write_event(Event::Comment(BytesText::new(&format!(
+            " index {} ",
+            vr + 1
+        ))))
+        .expect("vec");
+        let vr = vr.to_string();
+        start(
+            &mut w,
+            "ScalarVariable",
+            &[
+                ("name", var.name),
+                ("valueReference", &vr),
+                ("description", var.description),
+                ("causality", var.causality.as_str()),
+                ("variability", var.variability.as_str()),
+            ],
+            false,
+        );
+        let mut attrs: Vec<(&str, String)> = Vec::new();
+        if var.has_start() {
+            attrs.push(("start", start_value(&var.value, &defaults)));
+        }
+        if let Some(unit) = var.unit {
+            attrs.push(("unit", unit.to_owned()));
+        }
+        if let Some(min) = var.min {
+            attrs.push(("min", fmt_real(min)));
+        }
+        if let Some(max) = var.max {
+            attrs.push(("max", fmt_real(max)));
+        }
+        let borrowed: Vec<(&str, &str)> = attrs.iter().map(|(k, v)| (*k, v.as_str())).collect();
+        start(&mut w, var.value.type_name(), &borrowed, true);
+        end(&mut w, "ScalarVariable");
+    }
+    end(&mut w, "ModelVariables");
+    start(&mut w, "ModelStructure", &[], false);
+    let outputs: Vec<(usize, &Variable<M>)> = M::variables()
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .collect();
+    start(&mut w, "Outputs", &[], false);
+    for (i, var) in &outputs {
+        let deps: Vec<String> = var
+            .depends_on
+            .iter()
+            .map(|n| index_of::<M>(n).to_string())
+            .collect();
+        let idx = (i + 1).to_string();
+        start(
+            &mut w,
+            "Unknown",
+            &[("index", &idx), ("dependencies", &deps.join(" "))],
+            true,
+        );
+    }
+    end(&mut w, "Outputs");
+    start(&mut w, "InitialUnknowns", &[], false);
+    let parameters: Vec<usize> = M::variables()
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Parameter)
+        .map(|(i, _)| i + 1)
+        .collect();
+    for (i, var) in &outputs {
+        let mut deps: Vec<usize> = var.depends_on.iter().map(|n| index_of::<M>(n)).collect();
+        deps.extend(&parameters);
+        deps.sort_unstable();
+        let deps: Vec<String> = deps.iter().map(usize::to_string).collect();
+        let idx = (i + 1).to_string();
+        start(
+            &mut w,
+            "Unknown",
+            &[("index", &idx), ("dependencies", &deps.join(" "))],
+            true,
+        );
+    }
+    end(&mut w, "InitialUnknowns");
+    end(&mut w, "ModelStructure");
+    end(&mut w, "fmiModelDescription");
+    let mut xml = String::from_utf8(w.into_inner()).expect("the writer only writes UTF-8");
+    xml.push('\n');
+    xml
+}
+
+/// The GUID: a 128-bit hash of the model description rendered without it, so that any
+/// change of the variable table, the defaults or the metadata changes the GUID.
+pub fn guid<M: Model>() -> String {
+    let canonical = render::<M>("");
+    let a = fnv1a64(canonical.as_bytes());
+    let b = fnv1a64(&[canonical.as_bytes(), b"#jointdf"].concat());
+    let hex = format!("{a:016x}{b:016x}");
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &hex[0..8],
+        &hex[8..12],
+        &hex[12..16],
+        &hex[16..20],
+        &hex[20..32]
+    )
+}
+
+/// The complete `modelDescription.xml` of model `M`.
+pub fn model_description<M: Model>() -> String {
+    render::<M>(&guid::<M>())
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// `documentation/index.html`: the model's equations followed by its variable table.
+pub fn documentation_html<M: Model>() -> String {
+    let info = M::info();
+    let defaults = M::new();
+    let mut rows = String::new();
+    for (vr, v) in M::variables().iter().enumerate() {
+        let start = if v.has_start() {
+            start_value(&v.value, &defaults)
+        } else {
+            String::new()
+        };
+        let range = match (v.min, v.max) {
+            (None, None) => String::new(),
+            (min, max) => format!(
+                "[{}, {}]",
+                min.map_or("-&infin;".into(), fmt_real),
+                max.map_or("&infin;".into(), fmt_real)
+            ),
+        };
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            v.name,
+            v.value.type_name(),
+            v.causality.as_str(),
+            v.variability.as_str(),
+            v.unit.map(html_escape).unwrap_or_default(),
+            start,
+            range,
+            html_escape(v.description)
+        ));
+    }
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{id}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4}}\
+         table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 6px;text-align:left}}\
+         pre{{background:#f6f6f6;padding:.5em}}</style>\n</head>\n<body>\n<h1>{id}</h1>\n<p>{desc}</p>\n\
+         {doc}\n<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>value reference</th><th>type</th>\
+         <th>causality</th><th>variability</th><th>unit</th><th>start</th><th>range</th><th>description</th></tr>\n\
+         {rows}</table>\n<p>FMI 2.0 Co-Simulation, GUID <code>{guid}</code>, generated by {tool}.</p>\n</body>\n</html>\n",
+        id = info.model_identifier,
+        desc = html_escape(info.description),
+        doc = info.documentation_html,
+        guid = guid::<M>(),
+        tool = GENERATION_TOOL,
+    )
+}

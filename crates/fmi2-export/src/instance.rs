@@ -1,0 +1,522 @@
+//! One FMU instance: the FMI 2.0 Co-Simulation state machine around a [`Model`], in safe
+//! Rust. Every FMI call of the C layer maps to one method here; each checks that the call
+//! is legal in the current state and that its arguments are valid, and changes nothing
+//! when it returns an error (except a failed doStep, which the standard makes final).
+
+use crate::model::{Causality, Events, LOG_CATEGORIES, Model, StepOutcome, Value, Variability};
+
+/// Status of a call, as in `fmi2Status` (without `fmi2Pending`: no asynchronous steps).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+}
+
+impl Status {
+    /// The log category a message of this status goes to.
+    pub fn category(self) -> &'static str {
+        match self {
+            Status::Ok => "logEvents",
+            Status::Warning => "logStatusWarning",
+            Status::Discard => "logStatusDiscard",
+            Status::Error | Status::Fatal => "logStatusError",
+        }
+    }
+}
+
+/// A failed call: its status and the message logged for it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FmiError {
+    pub status: Status,
+    pub message: String,
+}
+
+impl FmiError {
+    pub fn error(message: impl Into<String>) -> Self {
+        Self {
+            status: Status::Error,
+            message: message.into(),
+        }
+    }
+}
+
+pub type FmiResult<T> = Result<T, FmiError>;
+
+/// States of the FMI 2.0 Co-Simulation state machine (sec. 4.2.4 of the standard).
+/// `stepInProgress` and `stepCanceled` never occur: doStep is synchronous.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Phase {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+}
+
+use Phase::*;
+
+/// Where each group of calls is legal (the table of sec. 4.2.4).
+pub mod allowed {
+    use super::Phase::{self, *};
+    pub const SETUP: &[Phase] = &[Instantiated];
+    pub const EXIT_INIT: &[Phase] = &[InitializationMode];
+    pub const TERMINATE: &[Phase] = &[StepComplete, StepFailed];
+    pub const RESET: &[Phase] = &[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ];
+    pub const GET: &[Phase] = &[
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ];
+    pub const SET: &[Phase] = &[Instantiated, InitializationMode, StepComplete];
+    pub const FMU_STATE: &[Phase] = RESET;
+    pub const DO_STEP: &[Phase] = &[StepComplete];
+    pub const STATUS: &[Phase] = &[StepComplete, StepFailed, Terminated];
+    pub const INPUT_DERIVATIVES: &[Phase] = SET;
+    pub const OUTPUT_DERIVATIVES: &[Phase] = &[StepComplete, StepFailed, Terminated, Error];
+    pub const DEBUG_LOGGING: &[Phase] = RESET;
+}
+
+/// A saved FMU state: everything that determines the future of the instance.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Snapshot<M> {
+    pub phase: Phase,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub last_successful_time: f64,
+    pub model: M,
+}
+
+/// One instance of model `M`.
+pub struct Instance<M: Model> {
+    pub name: String,
+    model: M,
+    phase: Phase,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    last_successful_time: f64,
+    dirty: bool,
+    log_on: [bool; LOG_CATEGORIES.len()],
+    /// Messages produced by the last call (events, discards), drained by the C layer.
+    pub pending_logs: Vec<(Status, &'static str, String)>,
+}
+
+/// A typed value passed to [`Instance::set`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Typed {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+impl Typed {
+    fn type_name(&self) -> &'static str {
+        match self {
+            Typed::Real(_) => "Real",
+            Typed::Integer(_) => "Integer",
+            Typed::Boolean(_) => "Boolean",
+            Typed::String(_) => "String",
+        }
+    }
+}
+
+const CAT_EVENTS: usize = 3;
+const CAT_CALLS: usize = 4;
+
+impl<M: Model> Instance<M> {
+    pub fn new(name: &str, logging_on: bool) -> Self {
+        Self {
+            name: name.to_owned(),
+            model: M::new(),
+            phase: Instantiated,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            last_successful_time: 0.0,
+            dirty: true,
+            log_on: [logging_on; LOG_CATEGORIES.len()],
+            pending_logs: Vec::new(),
+        }
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    /// Whether messages of `category` reach the logger. Errors and discards always do.
+    pub fn logs(&self, category: &str) -> bool {
+        match category {
+            "logStatusError" | "logStatusDiscard" => true,
+            _ => LOG_CATEGORIES
+                .iter()
+                .position(|(c, _)| *c == category)
+                .is_some_and(|i| self.log_on[i]),
+        }
+    }
+
+    pub fn logs_calls(&self) -> bool {
+        self.log_on[CAT_CALLS]
+    }
+
+    /// Marks the instance failed: after an internal error only get, reset, free and
+    /// fmi2SetFMUstate remain legal.
+    pub fn fail(&mut self) {
+        self.phase = Error;
+    }
+
+    /// Checks that `function` may be called in the current state.
+    pub fn require(&self, function: &str, phases: &[Phase]) -> FmiResult<()> {
+        if phases.contains(&self.phase) {
+            Ok(())
+        } else {
+            Err(FmiError::error(format!(
+                "{function} is not allowed in state {:?} (allowed in: {})",
+                self.phase,
+                phases
+                    .iter()
+                    .map(|p| format!("{p:?}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )))
+        }
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> FmiResult<()> {
+        self.require("fmi2SetDebugLogging", allowed::DEBUG_LOGGING)?;
+        if categories.is_empty() {
+            self.log_on = [on; LOG_CATEGORIES.len()];
+            return Ok(());
+        }
+        let mut indices = Vec::with_capacity(categories.len());
+        for cat in categories {
+            match LOG_CATEGORIES.iter().position(|(c, _)| c == cat) {
+                Some(i) => indices.push(i),
+                None => {
+                    return Err(FmiError::error(format!(
+                        "fmi2SetDebugLogging: unknown log category \"{cat}\" (known: {})",
+                        LOG_CATEGORIES.map(|(c, _)| c).join(", ")
+                    )));
+                }
+            }
+        }
+        for i in indices {
+            self.log_on[i] = on;
+        }
+        Ok(())
+    }
+
+    pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> FmiResult<()> {
+        self.require("fmi2SetupExperiment", allowed::SETUP)?;
+        if !start_time.is_finite() {
+            return Err(FmiError::error(format!(
+                "fmi2SetupExperiment: startTime = {start_time} is not finite"
+            )));
+        }
+        if let Some(stop) = stop_time
+            && !(stop.is_finite() && stop >= start_time)
+        {
+            return Err(FmiError::error(format!(
+                "fmi2SetupExperiment: stopTime = {stop} must be finite and >= startTime = {start_time}"
+            )));
+        }
+        self.start_time = start_time;
+        self.stop_time = stop_time;
+        self.time = start_time;
+        self.last_successful_time = start_time;
+        Ok(())
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> FmiResult<()> {
+        self.require("fmi2EnterInitializationMode", allowed::SETUP)?;
+        self.phase = InitializationMode;
+        self.dirty = true;
+        Ok(())
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> FmiResult<()> {
+        self.require("fmi2ExitInitializationMode", allowed::EXIT_INIT)?;
+        let mut model = self.model.clone();
+        model
+            .initialize(self.start_time)
+            .map_err(|m| FmiError::error(format!("fmi2ExitInitializationMode: {m}")))?;
+        self.model = model;
+        self.phase = StepComplete;
+        self.dirty = true;
+        Ok(())
+    }
+
+    pub fn terminate(&mut self) -> FmiResult<()> {
+        self.require("fmi2Terminate", allowed::TERMINATE)?;
+        self.phase = Terminated;
+        Ok(())
+    }
+
+    pub fn reset(&mut self) -> FmiResult<()> {
+        self.require("fmi2Reset", allowed::RESET)?;
+        let log_on = self.log_on;
+        *self = Self::new(&self.name, false);
+        self.log_on = log_on;
+        Ok(())
+    }
+
+    fn lookup(&self, function: &str, vr: u32) -> FmiResult<&'static crate::model::Variable<M>> {
+        M::variables().get(vr as usize).ok_or_else(|| {
+            FmiError::error(format!(
+                "{function}: unknown value reference {vr} ({} has {} variables, 0..{})",
+                M::info().model_identifier,
+                M::variables().len(),
+                M::variables().len().saturating_sub(1)
+            ))
+        })
+    }
+
+    fn refresh(&mut self) {
+        if self.dirty {
+            self.model.update_outputs();
+            self.dirty = false;
+        }
+    }
+
+    /// Reads variables of one type; `read` receives each variable's value.
+    pub fn get<T>(
+        &mut self,
+        function: &str,
+        type_name: &str,
+        vrs: &[u32],
+        mut read: impl FnMut(&Value<M>, &M) -> Option<T>,
+        out: &mut [T],
+    ) -> FmiResult<()> {
+        self.require(function, allowed::GET)?;
+        let vars = vrs
+            .iter()
+            .map(|&vr| {
+                let var = self.lookup(function, vr)?;
+                if var.value.type_name() != type_name {
+                    return Err(FmiError::error(format!(
+                        "{function}: value reference {vr} is \"{}\", a {} variable, not {type_name}",
+                        var.name,
+                        var.value.type_name()
+                    )));
+                }
+                Ok(var)
+            })
+            .collect::<FmiResult<Vec<_>>>()?;
+        self.refresh();
+        for (slot, var) in out.iter_mut().zip(vars) {
+            // The type was checked above, so `read` yields a value.
+            if let Some(v) = read(&var.value, &self.model) {
+                *slot = v;
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets variables: every reference and value is checked first; nothing is changed
+    /// unless all are valid (and, while stepping, the model accepts the new tuning).
+    pub fn set(&mut self, function: &str, vrs: &[u32], values: Vec<Typed>) -> FmiResult<()> {
+        self.require(function, allowed::SET)?;
+        let mut checked = Vec::with_capacity(vrs.len());
+        let mut retune = false;
+        for (&vr, value) in vrs.iter().zip(values) {
+            let var = self.lookup(function, vr)?;
+            let name = var.name;
+            if var.value.type_name() != value.type_name() {
+                return Err(FmiError::error(format!(
+                    "{function}: value reference {vr} is \"{name}\", a {} variable, not {}",
+                    var.value.type_name(),
+                    value.type_name()
+                )));
+            }
+            match (var.causality, self.phase) {
+                (Causality::Output | Causality::Local, _) => {
+                    return Err(FmiError::error(format!(
+                        "{function}: \"{name}\" is an {}: it cannot be set",
+                        var.causality.as_str()
+                    )));
+                }
+                (Causality::Parameter, StepComplete) if var.variability != Variability::Tunable => {
+                    return Err(FmiError::error(format!(
+                        "{function}: \"{name}\" is a fixed parameter: it can only be set before \
+                         fmi2ExitInitializationMode"
+                    )));
+                }
+                (Causality::Parameter, StepComplete) => retune = true,
+                _ => {}
+            }
+            let numeric = match &value {
+                Typed::Real(x) => Some(*x),
+                Typed::Integer(i) => Some(f64::from(*i)),
+                _ => None,
+            };
+            if let Some(x) = numeric {
+                if !x.is_finite() {
+                    return Err(FmiError::error(format!(
+                        "{function}: \"{name}\" = {x} rejected: values must be finite"
+                    )));
+                }
+                let below = var.min.is_some_and(|min| x < min);
+                let above = var.max.is_some_and(|max| x > max);
+                if below || above {
+                    return Err(FmiError::error(format!(
+                        "{function}: \"{name}\" = {x} is outside its range [{}, {}]",
+                        var.min.map_or("-inf".into(), |v| v.to_string()),
+                        var.max.map_or("inf".into(), |v| v.to_string())
+                    )));
+                }
+            }
+            checked.push((var, value));
+        }
+        let old: Vec<Typed> = checked
+            .iter()
+            .map(|(var, _)| current(&var.value, &self.model))
+            .collect();
+        for (var, value) in &checked {
+            assign(&var.value, &mut self.model, value.clone());
+        }
+        if retune && let Err(message) = self.model.retune() {
+            for ((var, _), value) in checked.iter().zip(old) {
+                assign(&var.value, &mut self.model, value);
+            }
+            return Err(FmiError::error(format!(
+                "{function}: {message}; the old values are kept"
+            )));
+        }
+        self.dirty = true;
+        Ok(())
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> FmiResult<Status> {
+        self.require("fmi2DoStep", allowed::DO_STEP)?;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(FmiError::error(format!(
+                "fmi2DoStep: communicationStepSize = {h} must be finite and > 0"
+            )));
+        }
+        let tolerance = 1e-9 * (1.0 + self.time.abs());
+        if !(t.is_finite() && (t - self.time).abs() <= tolerance) {
+            return Err(FmiError::error(format!(
+                "fmi2DoStep: currentCommunicationPoint = {t} differs from the instance's time {}",
+                self.time
+            )));
+        }
+        let t_end = t + h;
+        if let Some(stop) = self.stop_time
+            && t_end > stop + 1e-9 * (1.0 + stop.abs())
+        {
+            return Err(FmiError::error(format!(
+                "fmi2DoStep: the step would end at {t_end}, after stopTime = {stop}"
+            )));
+        }
+        let mut events = Events {
+            messages: Vec::new(),
+            enabled: self.log_on[CAT_EVENTS],
+        };
+        let outcome = self
+            .model
+            .do_step(self.time, t_end - self.time, &mut events);
+        for m in events.messages {
+            self.pending_logs.push((Status::Ok, "logEvents", m));
+        }
+        self.dirty = true;
+        match outcome {
+            Ok(StepOutcome::Done) => {
+                self.time = t_end;
+                self.last_successful_time = t_end;
+                Ok(Status::Ok)
+            }
+            Ok(StepOutcome::Discard { t_reached, message }) => {
+                self.time = t_reached;
+                self.last_successful_time = t_reached;
+                self.phase = StepFailed;
+                Err(FmiError {
+                    status: Status::Discard,
+                    message: format!("fmi2DoStep: step discarded at t = {t_reached}: {message}"),
+                })
+            }
+            Err(message) => {
+                self.phase = Error;
+                Err(FmiError::error(format!(
+                    "fmi2DoStep at t = {}: {message}",
+                    self.time
+                )))
+            }
+        }
+    }
+
+    pub fn last_successful_time(&self) -> FmiResult<f64> {
+        self.require("fmi2GetRealStatus", allowed::STATUS)?;
+        Ok(self.last_successful_time)
+    }
+
+    pub fn terminated_status(&self) -> FmiResult<bool> {
+        self.require("fmi2GetBooleanStatus", allowed::STATUS)?;
+        Ok(false)
+    }
+
+    pub fn snapshot(&self) -> FmiResult<Snapshot<M>> {
+        self.require("fmi2GetFMUstate", allowed::FMU_STATE)?;
+        Ok(Snapshot {
+            phase: self.phase,
+            time: self.time,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            last_successful_time: self.last_successful_time,
+            model: self.model.clone(),
+        })
+    }
+
+    pub fn restore(&mut self, s: &Snapshot<M>) -> FmiResult<()> {
+        self.require("fmi2SetFMUstate", allowed::FMU_STATE)?;
+        self.phase = s.phase;
+        self.time = s.time;
+        self.start_time = s.start_time;
+        self.stop_time = s.stop_time;
+        self.last_successful_time = s.last_successful_time;
+        self.model.clone_from(&s.model);
+        self.dirty = true;
+        Ok(())
+    }
+}
+
+fn current<M>(value: &Value<M>, model: &M) -> Typed {
+    match value {
+        Value::Real(a) => Typed::Real((a.get)(model)),
+        Value::Integer(a) => Typed::Integer((a.get)(model)),
+        Value::Boolean(a) => Typed::Boolean((a.get)(model)),
+        Value::String(a) => Typed::String((a.get)(model)),
+    }
+}
+
+/// Applies a value already checked for type and settability.
+fn assign<M>(value: &Value<M>, model: &mut M, v: Typed) {
+    match (value, v) {
+        (Value::Real(a), Typed::Real(x)) => a.set.map_or((), |set| set(model, x)),
+        (Value::Integer(a), Typed::Integer(x)) => a.set.map_or((), |set| set(model, x)),
+        (Value::Boolean(a), Typed::Boolean(x)) => a.set.map_or((), |set| set(model, x)),
+        (Value::String(a), Typed::String(x)) => a.set.map_or((), |set| set(model, x)),
+        _ => {}
+    }
+}

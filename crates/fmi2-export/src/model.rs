@@ -1,0 +1,341 @@
+//! What a model provides: its variable table, its metadata and four behaviours.
+//!
+//! Everything here is safe Rust. The variable table is the single source of truth of a
+//! model's interface: it drives get/set dispatch, value-reference lookup, the checks
+//! on what may be set when, the generated `modelDescription.xml` and the GUID.
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// FMI 2.0 causality of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+    Local,
+}
+
+impl Causality {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Parameter => "parameter",
+            Self::Input => "input",
+            Self::Output => "output",
+            Self::Local => "local",
+        }
+    }
+}
+
+/// FMI 2.0 variability of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Fixed => "fixed",
+            Self::Tunable => "tunable",
+            Self::Discrete => "discrete",
+            Self::Continuous => "continuous",
+        }
+    }
+}
+
+/// Typed accessors of one variable of model `M`: a getter and, for variables that may be
+/// set (parameters and inputs), a setter.
+pub struct Access<M, T> {
+    pub get: fn(&M) -> T,
+    pub set: Option<fn(&mut M, T)>,
+}
+
+/// The value of a variable, by FMI base type.
+pub enum Value<M> {
+    Real(Access<M, f64>),
+    Integer(Access<M, i32>),
+    Boolean(Access<M, bool>),
+    String(Access<M, String>),
+}
+
+impl<M> Value<M> {
+    /// The FMI type name of the variable (`Real`, `Integer`, ...).
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Self::Real(_) => "Real",
+            Self::Integer(_) => "Integer",
+            Self::Boolean(_) => "Boolean",
+            Self::String(_) => "String",
+        }
+    }
+
+    /// Whether the variable has a setter.
+    pub fn settable(&self) -> bool {
+        match self {
+            Self::Real(a) => a.set.is_some(),
+            Self::Integer(a) => a.set.is_some(),
+            Self::Boolean(a) => a.set.is_some(),
+            Self::String(a) => a.set.is_some(),
+        }
+    }
+}
+
+/// One row of a model's variable table. The value reference of a variable is its
+/// position in the table (unique across all types).
+pub struct Variable<M> {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// Unit of a Real (declared in `UnitDefinitions`); `None` for dimensionless.
+    pub unit: Option<&'static str>,
+    /// Declared range (Real and Integer), written to the modelDescription and enforced
+    /// when the value is set.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// For outputs: the inputs (by name) the output depends on directly.
+    pub depends_on: &'static [&'static str],
+    pub value: Value<M>,
+}
+
+impl<M> Variable<M> {
+    /// A variable with the usual defaults for its causality: parameters fixed, inputs
+    /// and outputs continuous, no unit, no range, no dependencies.
+    pub const fn new(
+        name: &'static str,
+        causality: Causality,
+        description: &'static str,
+        value: Value<M>,
+    ) -> Self {
+        let variability = match (causality, &value) {
+            (Causality::Parameter, _) => Variability::Fixed,
+            (_, Value::Real(_)) => Variability::Continuous,
+            _ => Variability::Discrete,
+        };
+        Self {
+            name,
+            description,
+            causality,
+            variability,
+            unit: None,
+            min: None,
+            max: None,
+            depends_on: &[],
+            value,
+        }
+    }
+
+    /// A settable Real (parameter or input).
+    pub const fn real(
+        name: &'static str,
+        causality: Causality,
+        description: &'static str,
+        get: fn(&M) -> f64,
+        set: fn(&mut M, f64),
+    ) -> Self {
+        Self::new(
+            name,
+            causality,
+            description,
+            Value::Real(Access {
+                get,
+                set: Some(set),
+            }),
+        )
+    }
+
+    /// A Real output.
+    pub const fn real_out(
+        name: &'static str,
+        description: &'static str,
+        get: fn(&M) -> f64,
+    ) -> Self {
+        Self::new(
+            name,
+            Causality::Output,
+            description,
+            Value::Real(Access { get, set: None }),
+        )
+    }
+
+    /// A settable Integer (parameter or input).
+    pub const fn integer(
+        name: &'static str,
+        causality: Causality,
+        description: &'static str,
+        get: fn(&M) -> i32,
+        set: fn(&mut M, i32),
+    ) -> Self {
+        Self::new(
+            name,
+            causality,
+            description,
+            Value::Integer(Access {
+                get,
+                set: Some(set),
+            }),
+        )
+    }
+
+    /// An Integer output.
+    pub const fn integer_out(
+        name: &'static str,
+        description: &'static str,
+        get: fn(&M) -> i32,
+    ) -> Self {
+        Self::new(
+            name,
+            Causality::Output,
+            description,
+            Value::Integer(Access { get, set: None }),
+        )
+    }
+
+    /// A settable Boolean (parameter or input).
+    pub const fn boolean(
+        name: &'static str,
+        causality: Causality,
+        description: &'static str,
+        get: fn(&M) -> bool,
+        set: fn(&mut M, bool),
+    ) -> Self {
+        Self::new(
+            name,
+            causality,
+            description,
+            Value::Boolean(Access {
+                get,
+                set: Some(set),
+            }),
+        )
+    }
+
+    pub const fn unit(mut self, unit: &'static str) -> Self {
+        self.unit = Some(unit);
+        self
+    }
+
+    pub const fn range(mut self, min: Option<f64>, max: Option<f64>) -> Self {
+        self.min = min;
+        self.max = max;
+        self
+    }
+
+    pub const fn tunable(mut self) -> Self {
+        self.variability = Variability::Tunable;
+        self
+    }
+
+    pub const fn depends_on(mut self, inputs: &'static [&'static str]) -> Self {
+        self.depends_on = inputs;
+        self
+    }
+
+    /// The `initial` attribute this variable gets: `exact` for parameters and inputs,
+    /// `calculated` for outputs and locals.
+    pub fn initial(&self) -> &'static str {
+        match self.causality {
+            Causality::Parameter | Causality::Input => "exact",
+            Causality::Output | Causality::Local => "calculated",
+        }
+    }
+
+    /// Whether a start value is written (parameters and inputs).
+    pub fn has_start(&self) -> bool {
+        matches!(self.causality, Causality::Parameter | Causality::Input)
+    }
+}
+
+/// Static metadata of a model.
+pub struct ModelInfo {
+    pub model_identifier: &'static str,
+    pub model_name: &'static str,
+    pub description: &'static str,
+    pub version: &'static str,
+    pub author: &'static str,
+    pub default_stop_time: f64,
+    pub default_step_size: f64,
+    /// Whether the model saves and restores its state (fmi2Get/SetFMUstate, serialization).
+    pub can_get_and_set_fmu_state: bool,
+    /// HTML fragment with the model's equations, placed in documentation/index.html
+    /// before the generated variable table.
+    pub documentation_html: &'static str,
+}
+
+/// Log categories every FMU declares (in this order in the modelDescription).
+pub const LOG_CATEGORIES: [(&str, &str); 5] = [
+    (
+        "logStatusError",
+        "Errors: calls that fail and why (always logged)",
+    ),
+    ("logStatusWarning", "Warnings"),
+    (
+        "logStatusDiscard",
+        "Steps that could not be completed (always logged)",
+    ),
+    (
+        "logEvents",
+        "Model events: impacts, stick/slip, mode switches",
+    ),
+    ("logCalls", "Every FMI call with its arguments"),
+];
+
+/// What a doStep achieved.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepOutcome {
+    /// The step was completed.
+    Done,
+    /// Only part of the step was done: the model stands consistently at `t_reached`
+    /// (reported as fmi2LastSuccessfulTime) and says why.
+    Discard { t_reached: f64, message: String },
+}
+
+/// Messages a model wants logged under the `logEvents` category.
+#[derive(Default)]
+pub struct Events {
+    pub messages: Vec<String>,
+    pub enabled: bool,
+}
+
+impl Events {
+    /// Log an event message (formatted only when the category is on).
+    pub fn log(&mut self, message: impl FnOnce() -> String) {
+        if self.enabled {
+            self.messages.push(message());
+        }
+    }
+}
+
+/// A model exported as an FMI 2.0 Co-Simulation FMU.
+///
+/// The model's struct holds its parameters, inputs and internal state; `Clone` gives
+/// fmi2GetFMUstate, serde gives the serialized FMU state (validated on the way in).
+pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
+    /// Static metadata.
+    fn info() -> &'static ModelInfo;
+
+    /// The variable table; the value reference of a variable is its index.
+    fn variables() -> &'static [Variable<Self>];
+
+    /// A fresh instance with every variable at its start value.
+    fn new() -> Self;
+
+    /// Called by fmi2ExitInitializationMode at `start_time`: validate the parameters
+    /// (an error names the offending parameter) and set up the initial state.
+    fn initialize(&mut self, start_time: f64) -> Result<(), String>;
+
+    /// Called after a tunable parameter changed while stepping: validate it.
+    fn retune(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Recompute outputs after inputs changed (called lazily before a get).
+    fn update_outputs(&mut self) {}
+
+    /// Advance from `t` to `t + h` with the inputs held constant.
+    fn do_step(&mut self, t: f64, h: f64, events: &mut Events) -> Result<StepOutcome, String>;
+}

@@ -1,0 +1,154 @@
+//! The PID FMU: one joint's saturated PID, for comparison with the VSCs.
+
+use fmi2_export::{Causality::*, Events, Model, ModelInfo, StepOutcome, Variable};
+use jointdf_physics::controllers::{ErrorSignals, Pid, PidParams};
+use serde::{Deserialize, Serialize};
+
+/// Parameters, the four inputs and the integral of the error.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct PidFmu {
+    pub params: PidParams,
+    /// q_ref, dq_ref.
+    pub reference: [f64; 2],
+    /// q, dq.
+    pub measured: [f64; 2],
+    pub pid: Pid,
+}
+
+impl PidFmu {
+    fn errors(&self) -> ErrorSignals {
+        ErrorSignals::new(
+            [self.reference[0], self.reference[1], 0.0],
+            [self.measured[0], self.measured[1], 0.0],
+        )
+    }
+}
+
+const INPUTS: &[&str] = &["q_ref", "dq_ref", "q", "dq"];
+
+type V = Variable<PidFmu>;
+
+static VARIABLES: [V; 9] = [
+    V::real(
+        "q_ref",
+        Input,
+        "Reference joint position",
+        |m| m.reference[0],
+        |m, v| m.reference[0] = v,
+    )
+    .unit("rad"),
+    V::real(
+        "dq_ref",
+        Input,
+        "Reference joint velocity",
+        |m| m.reference[1],
+        |m, v| m.reference[1] = v,
+    )
+    .unit("rad/s"),
+    V::real(
+        "q",
+        Input,
+        "Measured link position",
+        |m| m.measured[0],
+        |m, v| m.measured[0] = v,
+    )
+    .unit("rad"),
+    V::real(
+        "dq",
+        Input,
+        "Measured link velocity",
+        |m| m.measured[1],
+        |m, v| m.measured[1] = v,
+    )
+    .unit("rad/s"),
+    V::real_out(
+        "tau",
+        "Joint torque sat(Kp e + Ki int(e) + Kd e', tau_max)",
+        |m| m.pid.tau(&m.params, m.errors()),
+    )
+    .unit("N.m")
+    .depends_on(INPUTS),
+    V::real(
+        "Kp",
+        Parameter,
+        "Proportional gain",
+        |m| m.params.kp,
+        |m, v| m.params.kp = v,
+    )
+    .unit("N.m/rad")
+    .tunable(),
+    V::real(
+        "Ki",
+        Parameter,
+        "Integral gain",
+        |m| m.params.ki,
+        |m, v| m.params.ki = v,
+    )
+    .unit("N.m/(rad.s)")
+    .tunable(),
+    V::real(
+        "Kd",
+        Parameter,
+        "Derivative gain",
+        |m| m.params.kd,
+        |m, v| m.params.kd = v,
+    )
+    .unit("N.m.s/rad")
+    .tunable(),
+    V::real(
+        "tau_max",
+        Parameter,
+        "Torque saturation level",
+        |m| m.params.tau_max,
+        |m, v| m.params.tau_max = v,
+    )
+    .unit("N.m")
+    .range(Some(0.0), None)
+    .tunable(),
+];
+
+static INFO: ModelInfo = ModelInfo {
+    model_identifier: "PID",
+    model_name: "PID",
+    description: "Saturated PID controller of one robot joint",
+    version: env!("CARGO_PKG_VERSION"),
+    author: "jointdf",
+    default_stop_time: 10.0,
+    default_step_size: 1e-3,
+    can_get_and_set_fmu_state: true,
+    documentation_html: "<h2>Equations</h2>\n<p>Tracking error <code>e = q_ref - q</code>, \
+        <code>e' = dq_ref - dq</code>; torque</p>\n\
+        <pre>tau = clamp(Kp e + Ki I + Kd e', -tau_max, tau_max),   I = integral of e</pre>\n\
+        <p>The inputs are held constant over a communication step, so each doStep of length h \
+        advances <code>I</code> by exactly <code>e h</code>; <code>I(start) = 0</code>. No \
+        anti-windup. Describing function in the linear range: <code>N(w) = Kp + j (Kd w - Ki / w)</code>.</p>",
+};
+
+impl Model for PidFmu {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn variables() -> &'static [Variable<Self>] {
+        &VARIABLES
+    }
+
+    fn new() -> Self {
+        Self::default()
+    }
+
+    fn initialize(&mut self, _start_time: f64) -> Result<(), String> {
+        self.params.validate().map_err(|e| e.to_string())?;
+        self.pid = Pid::default();
+        Ok(())
+    }
+
+    fn retune(&mut self) -> Result<(), String> {
+        self.params.validate().map_err(|e| e.to_string())
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64, _events: &mut Events) -> Result<StepOutcome, String> {
+        self.pid.advance(self.errors().e, h);
+        Ok(StepOutcome::Done)
+    }
+}

@@ -1,0 +1,159 @@
+//! The committed modelDescription copies are current, and the generated XML parses
+//! back (with an independent parser, `fmi-schema`) to exactly the variable table.
+
+use std::path::PathBuf;
+
+use fmi_schema::fmi2::{Causality, Fmi2ModelDescription, ScalarVariableElement};
+use fmi_schema::traits::FmiModelDescription;
+use fmi2_export::{Model, Value};
+use jointdf_fmus::{pid::PidFmu, vsc::Vsc};
+
+fn committed(id: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../modelDescription/{id}.xml"))
+}
+
+#[test]
+fn committed_model_descriptions_are_current() {
+    let mut stale = Vec::new();
+    for fmu in jointdf_fmus::all() {
+        let path = committed(fmu.model_identifier);
+        let generated = (fmu.model_description)();
+        if std::fs::read_to_string(&path).ok().as_deref() != Some(generated.as_str()) {
+            stale.push(path.display().to_string());
+        }
+    }
+    assert!(
+        stale.is_empty(),
+        "stale committed modelDescription(s): {stale:?}\n\
+         regenerate with: cargo run -p jointdf-fmus --bin fmu-md -- --committed"
+    );
+}
+
+fn round_trip<M: Model>() {
+    let xml = fmi2_export::description::model_description::<M>();
+    let md = Fmi2ModelDescription::deserialize(&xml).expect("generated XML parses");
+    let info = M::info();
+    assert_eq!(md.fmi_version, "2.0");
+    assert_eq!(md.guid, fmi2_export::description::guid::<M>());
+    assert_eq!(
+        md.co_simulation
+            .as_ref()
+            .map(|c| c.model_identifier.as_str()),
+        Some(info.model_identifier)
+    );
+    let table = M::variables();
+    let parsed: Vec<_> = md.get_model_variables().collect();
+    assert_eq!(parsed.len(), table.len());
+    let defaults = M::new();
+    for (vr, (var, sv)) in table.iter().zip(&parsed).enumerate() {
+        assert_eq!(sv.name, var.name);
+        assert_eq!(sv.value_reference as usize, vr);
+        let causality = match var.causality {
+            fmi2_export::Causality::Parameter => Causality::Parameter,
+            fmi2_export::Causality::Input => Causality::Input,
+            fmi2_export::Causality::Output => Causality::Output,
+            fmi2_export::Causality::Local => Causality::Local,
+        };
+        assert_eq!(sv.causality, causality, "{}", var.name);
+        match (&var.value, &sv.elem) {
+            (Value::Real(a), ScalarVariableElement::Real(r)) => {
+                if var.has_start() {
+                    assert_eq!(r.start, Some((a.get)(&defaults)), "start of {}", var.name);
+                } else {
+                    assert_eq!(r.start, None, "{} has no start", var.name);
+                }
+            }
+            (Value::Integer(_), ScalarVariableElement::Integer(_)) => {}
+            (Value::Boolean(_), ScalarVariableElement::Boolean(_)) => {}
+            (v, e) => panic!("{}: table type {} but XML {e:?}", var.name, v.type_name()),
+        }
+    }
+    // Outputs list exactly the table's outputs with their direct dependencies.
+    let outputs: Vec<(u32, Vec<u32>)> = md
+        .model_structure
+        .outputs
+        .unknowns
+        .iter()
+        .map(|u| (u.index, u.dependencies.clone()))
+        .collect();
+    let expected: Vec<(u32, Vec<u32>)> = table
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == fmi2_export::Causality::Output)
+        .map(|(i, v)| {
+            let deps = v
+                .depends_on
+                .iter()
+                .map(|n| table.iter().position(|w| w.name == *n).unwrap() as u32 + 1)
+                .collect();
+            (i as u32 + 1, deps)
+        })
+        .collect();
+    assert_eq!(outputs, expected);
+}
+
+/// Consistency rules of a variable table that the type system does not enforce.
+fn table_rules<M: Model>() {
+    let table = M::variables();
+    let defaults = M::new();
+    for (i, v) in table.iter().enumerate() {
+        assert!(
+            table[..i].iter().all(|w| w.name != v.name),
+            "duplicate name {}",
+            v.name
+        );
+        let settable = matches!(
+            v.causality,
+            fmi2_export::Causality::Parameter | fmi2_export::Causality::Input
+        );
+        assert_eq!(
+            v.value.settable(),
+            settable,
+            "{}: setter iff parameter or input",
+            v.name
+        );
+        if let Value::Real(_) = v.value {
+            assert!(v.unit.is_some(), "{} has no unit", v.name);
+        }
+        for dep in v.depends_on {
+            let d = table
+                .iter()
+                .find(|w| w.name == *dep)
+                .unwrap_or_else(|| panic!("{dep} unknown"));
+            assert_eq!(
+                d.causality,
+                fmi2_export::Causality::Input,
+                "{} depends on non-input {dep}",
+                v.name
+            );
+        }
+        if let Value::Real(a) = &v.value {
+            let x = (a.get)(&defaults);
+            assert!(
+                v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m),
+                "{} start outside range",
+                v.name
+            );
+        }
+    }
+}
+
+#[test]
+fn vsc_round_trip_and_rules() {
+    round_trip::<Vsc>();
+    table_rules::<Vsc>();
+}
+
+#[test]
+fn pid_round_trip_and_rules() {
+    round_trip::<PidFmu>();
+    table_rules::<PidFmu>();
+}
+
+#[test]
+fn guid_changes_with_the_table() {
+    assert_ne!(
+        fmi2_export::description::guid::<Vsc>(),
+        fmi2_export::description::guid::<PidFmu>()
+    );
+}

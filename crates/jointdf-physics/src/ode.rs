@@ -1,0 +1,855 @@
+//! Embedded Dormand–Prince 5(4) with dense output and event location.
+//!
+//! The solver is data plus one stepper (diffsol style): [`Dopri5`] holds the tolerances,
+//! the step limits, the step budget and the memory that makes consecutive calls continue
+//! smoothly (the last proposed step size, the PI controller's previous error and the FSAL
+//! derivative). [`Dopri5::integrate`] advances a state in place until `t_end`, the first
+//! located event, or a failure, and says which in a [`StopReason`].
+//!
+//! * Method: the Dormand–Prince 5(4) pair (5th-order solution, local extrapolation,
+//!   first same as last), Hairer's PI step-size controller (`beta = 0.04`, safety 0.9,
+//!   step ratio within `[0.2, 10]`) and his error norm
+//!   `sqrt(1/n sum (e_i / (atol + rtol max(|x_i|, |x1_i|)))^2)`.
+//! * Dense output: the standard 4th-order continuous extension of DOPRI5 (Hairer's
+//!   `CONTD5`), used to locate events.
+//! * Events: the system gives functions `g_k(t, x)` with a [`Direction`]. Over each
+//!   accepted step they are sampled at both ends and at [`Dopri5::event_samples`] interior
+//!   points of the interpolant; the first bracket is refined by the Illinois method to
+//!   about `1e-13` relative in time, and the state at the event is obtained by re-stepping
+//!   from the start of the step to the event time exactly (a 5th-order step, not the
+//!   interpolant).
+//! * Re-detection guard: a falling event needs `g >= 0` before and `g < 0` after, and the
+//!   located time is the first point of the *after* side. A reset that leaves `g = 0`
+//!   exactly (a projected state) and moves into `g > 0` is therefore not detected again at
+//!   its own root.
+//!
+//! Everything is fixed size (`[f64; N]`): no heap allocation per step.
+
+use serde::{Deserialize, Serialize};
+
+/// Maximum number of event functions a system may declare.
+pub const MAX_EVENTS: usize = 8;
+
+/// Which sign changes of an event function count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Direction {
+    /// From `g >= 0` to `g < 0`.
+    Falling,
+    /// From `g <= 0` to `g > 0`.
+    Rising,
+    /// Either of the two.
+    Either,
+}
+
+impl Direction {
+    /// Whether `(ga, gb)` at consecutive sample points brackets an event.
+    fn crosses(self, ga: f64, gb: f64) -> bool {
+        let falling = ga >= 0.0 && gb < 0.0;
+        let rising = ga <= 0.0 && gb > 0.0;
+        match self {
+            Direction::Falling => falling,
+            Direction::Rising => rising,
+            Direction::Either => falling || rising,
+        }
+    }
+}
+
+/// An ODE `x' = f(t, x)` with optional event functions.
+pub trait OdeSystem<const N: usize> {
+    /// Writes `f(t, x)` into `dx`.
+    fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]);
+
+    /// Number of event functions (at most [`MAX_EVENTS`]; extra ones are ignored).
+    fn n_events(&self) -> usize {
+        0
+    }
+
+    /// Writes `g_k(t, x)` for `k < n_events()` into `g`.
+    fn events(&self, _t: f64, _x: &[f64; N], _g: &mut [f64; MAX_EVENTS]) {}
+
+    /// Direction of event `k`.
+    fn direction(&self, _k: usize) -> Direction {
+        Direction::Falling
+    }
+
+    /// Number of components the error norm averages over (default `N`). A system whose
+    /// state holds inactive components (always zero error) can return fewer so that the
+    /// tolerance keeps its meaning.
+    fn norm_dim(&self) -> usize {
+        N
+    }
+}
+
+/// Why [`Dopri5::integrate`] returned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StopReason {
+    /// `t == t_end` exactly.
+    Reached,
+    /// Event `index` was located at `t`; the state is the state at `t` (before any reset,
+    /// which is the caller's business). The FSAL derivative is discarded.
+    Event {
+        /// Index of the event function.
+        index: usize,
+        /// Event time.
+        t: f64,
+    },
+    /// The step budget ran out; the state is the last accepted one.
+    Budget,
+    /// The controller asked for a step below the minimum step size.
+    StepTooSmall {
+        /// The step size that was refused.
+        h: f64,
+    },
+    /// The state or its derivative is not finite at the current point, or trial steps kept
+    /// producing non-finite values down to the minimum step size.
+    NonFinite,
+}
+
+/// Counters of a solver's work since its creation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Stats {
+    /// Accepted steps.
+    pub accepted: u64,
+    /// Rejected steps (error too large or non-finite trial).
+    pub rejected: u64,
+    /// Evaluations of the right-hand side.
+    pub rhs_evals: u64,
+    /// Located events.
+    pub events: u64,
+}
+
+// Dormand–Prince 5(4) coefficients.
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+// Dense output (Hairer's CONTD5).
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+// Step-size controller (Hairer's DOPRI5 defaults).
+const SAFE: f64 = 0.9;
+const FAC_MIN: f64 = 0.2; // hnew / h >= 0.2
+const FAC_MAX: f64 = 10.0; // hnew / h <= 10
+const BETA: f64 = 0.04;
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+
+/// Relative time resolution of event location.
+pub const EVENT_RTOL: f64 = 1e-13;
+
+/// Embedded Dormand–Prince 5(4) stepper with dense output and event location.
+///
+/// The public fields are the settings; the private ones the memory carried from one
+/// [`integrate`](Self::integrate) call to the next. Cloning a solver clones its memory,
+/// so a cloned solver advanced identically gives bit-identical results.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Dopri5<const N: usize> {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// Largest step size.
+    pub h_max: f64,
+    /// Smallest step size the controller may ask for (a floor of `16 eps |t|` applies too).
+    pub h_min: f64,
+    /// Default step budget for [`integrate_to`](Self::integrate_to).
+    pub max_steps: u32,
+    /// Interior points of each accepted step at which the event functions are sampled
+    /// (besides both ends), to catch an even number of sign changes inside one step.
+    pub event_samples: u32,
+    /// Next step size to try (0: not yet chosen).
+    h_next: f64,
+    /// Previous accepted error, for the PI controller.
+    err_old: f64,
+    /// `f(t, x)` at the current point, valid until [`invalidate`](Self::invalidate).
+    #[serde(with = "opt_array")]
+    fsal: Option<[f64; N]>,
+    stats: Stats,
+}
+
+impl<const N: usize> Dopri5<N> {
+    /// A solver with the given tolerances and maximum step size; `h_min = 0` (only the
+    /// floating-point floor), `max_steps = 100_000`, 3 event samples per step.
+    pub fn new(rtol: f64, atol: f64, h_max: f64) -> Self {
+        Dopri5 {
+            rtol,
+            atol,
+            h_max,
+            h_min: 0.0,
+            max_steps: 100_000,
+            event_samples: 3,
+            h_next: 0.0,
+            err_old: 1e-4,
+            fsal: None,
+            stats: Stats::default(),
+        }
+    }
+
+    /// Work counters.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// The step size the next step will try (0 before the first step).
+    pub fn next_step(&self) -> f64 {
+        self.h_next
+    }
+
+    /// Forgets the FSAL derivative: call it whenever the state, the system or its inputs
+    /// changed outside the solver (after an event reset, a new input, ...).
+    pub fn invalidate(&mut self) {
+        self.fsal = None;
+    }
+
+    /// Caps the next trial step at `h` (e.g. the predicted duration of a bounce).
+    pub fn limit_next_step(&mut self, h: f64) {
+        if h.is_finite() && h > 0.0 && (self.h_next <= 0.0 || h < self.h_next) {
+            self.h_next = h;
+        }
+    }
+
+    /// Forgets the step-size memory (the next call chooses an initial step again).
+    pub fn reset_step_size(&mut self) {
+        self.h_next = 0.0;
+        self.err_old = 1e-4;
+        self.fsal = None;
+    }
+
+    /// [`integrate`](Self::integrate) with a fresh budget of `max_steps`.
+    pub fn integrate_to<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        t: &mut f64,
+        x: &mut [f64; N],
+        t_end: f64,
+    ) -> StopReason {
+        let mut budget = self.max_steps;
+        self.integrate(sys, t, x, t_end, &mut budget)
+    }
+
+    /// Advances `(t, x)` towards `t_end`.
+    ///
+    /// Each trial step (accepted or rejected) takes one unit of `budget`. On return `t`
+    /// and `x` hold the last accepted point (or the event point); they are never
+    /// non-finite if they were finite on entry. `t == t_end` exactly on
+    /// [`StopReason::Reached`].
+    pub fn integrate<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        t: &mut f64,
+        x: &mut [f64; N],
+        t_end: f64,
+        budget: &mut u32,
+    ) -> StopReason {
+        if !t.is_finite() || !t_end.is_finite() || !all_finite(x) {
+            return StopReason::NonFinite;
+        }
+        if *t >= t_end {
+            return StopReason::Reached;
+        }
+        let mut k1 = match self.fsal {
+            Some(k) => k,
+            None => {
+                let mut k = [0.0; N];
+                sys.rhs(*t, x, &mut k);
+                self.stats.rhs_evals += 1;
+                k
+            }
+        };
+        if !all_finite(&k1) {
+            self.fsal = None;
+            return StopReason::NonFinite;
+        }
+        self.fsal = Some(k1);
+        let nev = sys.n_events().min(MAX_EVENTS);
+        let mut g0 = [0.0; MAX_EVENTS];
+        if nev > 0 {
+            sys.events(*t, x, &mut g0);
+        }
+        if !(self.h_next > 0.0 && self.h_next.is_finite()) {
+            self.h_next = self.initial_step(sys, *t, x, &k1);
+        }
+        let norm_dim = sys.norm_dim().clamp(1, N.max(1)) as f64;
+        let mut last_rejected = false;
+        let mut k = [[0.0; N]; 7];
+        loop {
+            let remaining = t_end - *t;
+            if remaining <= 0.0 {
+                *t = t_end;
+                return StopReason::Reached;
+            }
+            if *budget == 0 {
+                return StopReason::Budget;
+            }
+            let h_prop = self.h_next.min(self.h_max);
+            let clipped = remaining <= h_prop;
+            let t1 = if clipped { t_end } else { *t + h_prop };
+            let h = t1 - *t;
+            *budget -= 1;
+
+            k[0] = k1;
+            let mut x1 = [0.0; N];
+            self.stages(sys, *t, x, h, &mut k, &mut x1);
+            let mut err_sq = 0.0;
+            for i in 0..N {
+                let e = h
+                    * (E1 * k[0][i]
+                        + E3 * k[2][i]
+                        + E4 * k[3][i]
+                        + E5 * k[4][i]
+                        + E6 * k[5][i]
+                        + E7 * k[6][i]);
+                let sk = self.atol + self.rtol * x[i].abs().max(x1[i].abs());
+                let r = e / sk;
+                err_sq += r * r;
+            }
+            let err = (err_sq / norm_dim).sqrt();
+            let h_floor = self.h_min.max(16.0 * f64::EPSILON * t.abs());
+
+            if !err.is_finite() || !all_finite(&x1) || !all_finite(&k[6]) {
+                self.stats.rejected += 1;
+                last_rejected = true;
+                self.h_next = 0.1 * h;
+                if self.h_next < h_floor {
+                    return StopReason::NonFinite;
+                }
+                continue;
+            }
+
+            let fac11 = err.powf(EXPO1);
+            if err > 1.0 {
+                self.stats.rejected += 1;
+                last_rejected = true;
+                self.h_next = h / (fac11 / SAFE).min(1.0 / FAC_MIN);
+                if self.h_next < h_floor {
+                    return StopReason::StepTooSmall { h: self.h_next };
+                }
+                continue;
+            }
+
+            // Accepted.
+            self.stats.accepted += 1;
+            let fac = (fac11 / self.err_old.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            let mut h_new = h / fac;
+            if last_rejected {
+                h_new = h_new.min(h);
+            }
+            last_rejected = false;
+            self.err_old = err.max(1e-4);
+            if clipped {
+                // A step shortened to hit t_end says little about the natural step size.
+                h_new = h_new.max(h_prop);
+            }
+            self.h_next = h_new.min(self.h_max);
+
+            if nev > 0 {
+                let mut g1 = [0.0; MAX_EVENTS];
+                sys.events(t1, &x1, &mut g1);
+                if let Some((index, theta)) =
+                    self.locate(sys, nev, *t, x, &x1, h, &k, &g0, &g1)
+                {
+                    self.stats.events += 1;
+                    let (t_ev, x_ev) = if theta >= 1.0 {
+                        (t1, x1)
+                    } else {
+                        let h_ev = theta * h;
+                        let mut x_ev = [0.0; N];
+                        let mut kk = [[0.0; N]; 7];
+                        kk[0] = k1;
+                        self.stages(sys, *t, x, h_ev, &mut kk, &mut x_ev);
+                        (*t + h_ev, x_ev)
+                    };
+                    if all_finite(&x_ev) {
+                        *t = t_ev;
+                        *x = x_ev;
+                    } else {
+                        // Cannot happen with a finite accepted step; keep the safe side.
+                        *t = t1;
+                        *x = x1;
+                    }
+                    self.fsal = None;
+                    return StopReason::Event { index, t: *t };
+                }
+                g0 = g1;
+            }
+            *t = t1;
+            *x = x1;
+            k1 = k[6];
+            self.fsal = Some(k1);
+        }
+    }
+
+    /// The six new stages of one step of size `h` from `(t, x)` with `k[0] = f(t, x)`;
+    /// writes the 5th-order solution into `x1` and `f(t + h, x1)` into `k[6]`.
+    #[inline]
+    fn stages<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &[f64; N],
+        h: f64,
+        k: &mut [[f64; N]; 7],
+        x1: &mut [f64; N],
+    ) {
+        let mut xs = [0.0; N];
+        for i in 0..N {
+            xs[i] = x[i] + h * A21 * k[0][i];
+        }
+        sys.rhs(t + C2 * h, &xs, &mut k[1]);
+        for i in 0..N {
+            xs[i] = x[i] + h * (A31 * k[0][i] + A32 * k[1][i]);
+        }
+        sys.rhs(t + C3 * h, &xs, &mut k[2]);
+        for i in 0..N {
+            xs[i] = x[i] + h * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i]);
+        }
+        sys.rhs(t + C4 * h, &xs, &mut k[3]);
+        for i in 0..N {
+            xs[i] = x[i] + h * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i]);
+        }
+        sys.rhs(t + C5 * h, &xs, &mut k[4]);
+        for i in 0..N {
+            xs[i] = x[i]
+                + h * (A61 * k[0][i]
+                    + A62 * k[1][i]
+                    + A63 * k[2][i]
+                    + A64 * k[3][i]
+                    + A65 * k[4][i]);
+        }
+        sys.rhs(t + h, &xs, &mut k[5]);
+        for i in 0..N {
+            x1[i] = x[i]
+                + h * (A71 * k[0][i]
+                    + A73 * k[2][i]
+                    + A74 * k[3][i]
+                    + A75 * k[4][i]
+                    + A76 * k[5][i]);
+        }
+        sys.rhs(t + h, x1, &mut k[6]);
+        self.stats.rhs_evals += 6;
+    }
+
+    /// Hairer's initial step-size guess.
+    fn initial_step<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, x: &[f64; N], f0: &[f64; N]) -> f64 {
+        let mut dnf = 0.0;
+        let mut dny = 0.0;
+        for i in 0..N {
+            let sk = self.atol + self.rtol * x[i].abs();
+            dnf += (f0[i] / sk).powi(2);
+            dny += (x[i] / sk).powi(2);
+        }
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else {
+            0.01 * (dny / dnf).sqrt()
+        };
+        h = h.min(self.h_max);
+        let mut x1 = [0.0; N];
+        for i in 0..N {
+            x1[i] = x[i] + h * f0[i];
+        }
+        let mut f1 = [0.0; N];
+        sys.rhs(t + h, &x1, &mut f1);
+        self.stats.rhs_evals += 1;
+        let mut der2 = 0.0;
+        for i in 0..N {
+            let sk = self.atol + self.rtol * x[i].abs();
+            der2 += ((f1[i] - f0[i]) / sk).powi(2);
+        }
+        let der2 = der2.sqrt() / h;
+        let der12 = der2.max(dnf.sqrt());
+        let h1 = if !der12.is_finite() {
+            h * 1e-3
+        } else if der12 <= 1e-15 {
+            (h * 1e-3).max(1e-6)
+        } else {
+            (0.01 / der12).powf(0.2)
+        };
+        let h = (100.0 * h).min(h1).min(self.h_max);
+        if h.is_finite() && h > 0.0 { h } else { 1e-6_f64.min(self.h_max) }
+    }
+
+    /// Finds the earliest event in the accepted step `[t, t + h]`; returns its index and
+    /// the fraction `theta` of the step at which it happens (the first point on the
+    /// *after* side).
+    #[allow(clippy::too_many_arguments)]
+    fn locate<S: OdeSystem<N>>(
+        &self,
+        sys: &S,
+        nev: usize,
+        t: f64,
+        x: &[f64; N],
+        x1: &[f64; N],
+        h: f64,
+        k: &[[f64; N]; 7],
+        g0: &[f64; MAX_EVENTS],
+        g1: &[f64; MAX_EVENTS],
+    ) -> Option<(usize, f64)> {
+        let dense = Dense::new(x, x1, h, k);
+        let eval = |theta: f64, g: &mut [f64; MAX_EVENTS]| {
+            let xs = dense.at(theta);
+            sys.events(t + theta * h, &xs, g);
+        };
+        // Samples: theta_0 = 0 < ... < theta_{m+1} = 1.
+        let m = self.event_samples.min(16) as usize;
+        let mut best: Option<(usize, f64)> = None;
+        let mut prev_theta = 0.0;
+        let mut prev_g = *g0;
+        for j in 1..=m + 1 {
+            let theta = if j == m + 1 { 1.0 } else { j as f64 / (m + 1) as f64 };
+            let mut gj = [0.0; MAX_EVENTS];
+            if j == m + 1 {
+                gj = *g1;
+            } else {
+                eval(theta, &mut gj);
+            }
+            for ev in 0..nev {
+                let dir = sys.direction(ev);
+                if dir.crosses(prev_g[ev], gj[ev]) {
+                    let root = self.refine(&eval, ev, dir, prev_theta, prev_g[ev], theta, gj[ev], t, h);
+                    match best {
+                        Some((_, b)) if b <= root => {}
+                        _ => best = Some((ev, root)),
+                    }
+                }
+            }
+            if best.is_some() {
+                // Roots in later sample intervals cannot be earlier.
+                return best;
+            }
+            prev_theta = theta;
+            prev_g = gj;
+        }
+        None
+    }
+
+    /// Illinois (modified regula falsi) with bisection safeguard on `[a, b]`, where `ga`
+    /// is on the *before* side and `gb` on the *after* side; returns the final `b`.
+    #[allow(clippy::too_many_arguments)]
+    fn refine<F: Fn(f64, &mut [f64; MAX_EVENTS])>(
+        &self,
+        eval: &F,
+        ev: usize,
+        dir: Direction,
+        mut a: f64,
+        mut ga: f64,
+        mut b: f64,
+        mut gb: f64,
+        t: f64,
+        h: f64,
+    ) -> f64 {
+        // Orientation of the bracket: falling (after side g < 0) or rising (g > 0).
+        let falling = match dir {
+            Direction::Falling => true,
+            Direction::Rising => false,
+            Direction::Either => gb < 0.0,
+        };
+        let after = |g: f64| if falling { g < 0.0 } else { g > 0.0 };
+        let tol = (EVENT_RTOL * (t.abs() + h.abs()).max(h.abs()) / h.abs()).max(4.0 * f64::EPSILON);
+        let mut g = [0.0; MAX_EVENTS];
+        let mut side = 0i8;
+        for _ in 0..200 {
+            if b - a <= tol {
+                break;
+            }
+            let mut mid = if gb != ga { b - gb * (b - a) / (gb - ga) } else { f64::NAN };
+            if !(mid > a && mid < b) {
+                mid = 0.5 * (a + b);
+            }
+            if !(mid > a && mid < b) {
+                break; // a and b are adjacent floats
+            }
+            eval(mid, &mut g);
+            let gm = g[ev];
+            if !gm.is_finite() {
+                // Fall back to bisection on a non-finite value: treat as after.
+                b = mid;
+                gb = -ga;
+                side = 0;
+                continue;
+            }
+            if after(gm) {
+                b = mid;
+                gb = gm;
+                if side == -1 {
+                    ga *= 0.5;
+                }
+                side = -1;
+            } else {
+                a = mid;
+                ga = gm;
+                if side == 1 {
+                    gb *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        b
+    }
+}
+
+/// The continuous extension of one accepted step.
+struct Dense<const N: usize> {
+    r: [[f64; N]; 5],
+}
+
+impl<const N: usize> Dense<N> {
+    fn new(x: &[f64; N], x1: &[f64; N], h: f64, k: &[[f64; N]; 7]) -> Self {
+        let mut r = [[0.0; N]; 5];
+        for i in 0..N {
+            let ydiff = x1[i] - x[i];
+            let bspl = h * k[0][i] - ydiff;
+            r[0][i] = x[i];
+            r[1][i] = ydiff;
+            r[2][i] = bspl;
+            r[3][i] = ydiff - h * k[6][i] - bspl;
+            r[4][i] = h
+                * (D1 * k[0][i]
+                    + D3 * k[2][i]
+                    + D4 * k[3][i]
+                    + D5 * k[4][i]
+                    + D6 * k[5][i]
+                    + D7 * k[6][i]);
+        }
+        Dense { r }
+    }
+
+    #[inline]
+    fn at(&self, theta: f64) -> [f64; N] {
+        let th1 = 1.0 - theta;
+        let mut y = [0.0; N];
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = self.r[0][i]
+                + theta
+                    * (self.r[1][i]
+                        + th1 * (self.r[2][i] + theta * (self.r[3][i] + th1 * self.r[4][i])));
+        }
+        y
+    }
+}
+
+#[inline]
+fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
+    x.iter().all(|v| v.is_finite())
+}
+
+/// Serde for `Option<[f64; N]>` with a const-generic `N` (serde's own impls stop at
+/// fixed lengths): written as an optional sequence.
+mod opt_array {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer, const N: usize>(
+        v: &Option<[f64; N]>,
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        v.as_ref().map(|a| a.as_slice()).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<[f64; N]>, D::Error> {
+        let v: Option<Vec<f64>> = Option::deserialize(d)?;
+        match v {
+            None => Ok(None),
+            Some(v) => {
+                let len = v.len();
+                <[f64; N]>::try_from(v).map(Some).map_err(|_| {
+                    serde::de::Error::invalid_length(len, &"an array of the state dimension")
+                })
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Harmonic oscillator x'' = -w^2 x.
+    struct Osc {
+        w: f64,
+    }
+    impl OdeSystem<2> for Osc {
+        fn rhs(&self, _t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
+            dx[0] = x[1];
+            dx[1] = -self.w * self.w * x[0];
+        }
+    }
+
+    #[test]
+    fn oscillator_matches_exact_solution() {
+        let sys = Osc { w: 3.0 };
+        let mut s = Dopri5::<2>::new(1e-10, 1e-12, 0.1);
+        let mut t = 0.0;
+        let mut x = [1.0, 0.0];
+        let mut worst: f64 = 0.0;
+        for n in 1..=100 {
+            let te = 0.1 * n as f64;
+            assert_eq!(s.integrate_to(&sys, &mut t, &mut x, te), StopReason::Reached);
+            assert_eq!(t, te);
+            worst = worst.max((x[0] - (3.0 * te).cos()).abs());
+            worst = worst.max((x[1] + 3.0 * (3.0 * te).sin()).abs());
+        }
+        assert!(worst < 1e-8, "max error {worst:e}");
+        // Smooth continuation: step size kept across calls, few steps.
+        assert!(s.stats().accepted < 700, "{:?}", s.stats());
+    }
+
+    #[test]
+    fn error_scales_with_tolerance() {
+        // Global error should shrink roughly with the tolerance (5th order method).
+        let sys = Osc { w: 1.0 };
+        let run = |tol: f64| {
+            let mut s = Dopri5::<2>::new(tol, tol * 1e-2, 1.0);
+            let (mut t, mut x) = (0.0, [1.0, 0.0]);
+            s.integrate_to(&sys, &mut t, &mut x, 10.0);
+            (x[0] - 10f64.cos()).abs()
+        };
+        let e1 = run(1e-6);
+        let e2 = run(1e-9);
+        assert!(e2 < e1 / 50.0, "{e1:e} {e2:e}");
+    }
+
+    /// Falling ball with event at x = 0.
+    struct Ball;
+    impl OdeSystem<2> for Ball {
+        fn rhs(&self, _t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
+            dx[0] = x[1];
+            dx[1] = -9.81;
+        }
+        fn n_events(&self) -> usize {
+            1
+        }
+        fn events(&self, _t: f64, x: &[f64; 2], g: &mut [f64; MAX_EVENTS]) {
+            g[0] = x[0];
+        }
+    }
+
+    #[test]
+    fn bouncing_ball_event_times_are_exact() {
+        // Elastic bounces from 1 m: impacts at t0 (2k + 1), t0 = sqrt(2/9.81).
+        let t0 = (2.0f64 / 9.81).sqrt();
+        let mut s = Dopri5::<2>::new(1e-8, 1e-10, 0.5);
+        let (mut t, mut x) = (0.0, [1.0, 0.0]);
+        let mut k = 0;
+        loop {
+            match s.integrate_to(&Ball, &mut t, &mut x, 5.0) {
+                StopReason::Event { index, t: te } => {
+                    assert_eq!(index, 0);
+                    let exact = t0 * (2 * k + 1) as f64;
+                    assert!((te - exact).abs() < 1e-12 * exact.max(1.0), "{te} vs {exact}");
+                    assert!(x[0].abs() < 1e-12, "x at event {}", x[0]);
+                    x[0] = 0.0;
+                    x[1] = -x[1];
+                    k += 1;
+                }
+                StopReason::Reached => break,
+                other => panic!("{other:?}"),
+            }
+        }
+        assert_eq!(k, (5.0 / t0 + 1.0) as usize / 2);
+    }
+
+    /// x' = 2 (1 - t): x = 2t - t^2 is a bump of height 1 at t = 1; the event
+    /// `x > 0.75` lasts from t = 0.5 to 1.5. DP5 is exact here (zero error estimate),
+    /// so the steps grow tenfold and one step straddles the whole bump.
+    struct Bump;
+    impl OdeSystem<1> for Bump {
+        fn rhs(&self, t: f64, _x: &[f64; 1], dx: &mut [f64; 1]) {
+            dx[0] = 2.0 * (1.0 - t);
+        }
+        fn n_events(&self) -> usize {
+            1
+        }
+        fn events(&self, _t: f64, x: &[f64; 1], g: &mut [f64; MAX_EVENTS]) {
+            g[0] = 0.75 - x[0];
+        }
+    }
+
+    #[test]
+    fn event_inside_one_step_found_by_samples() {
+        let run = |samples: u32| {
+            let mut s = Dopri5::<1>::new(1e-6, 1e-8, 100.0);
+            s.event_samples = samples;
+            s.limit_next_step(0.4);
+            let (mut t, mut x) = (0.0, [0.0]);
+            // First step to 0.4 (below the bump), then the next one is 10x longer.
+            let r1 = s.integrate_to(&Bump, &mut t, &mut x, 0.4);
+            assert_eq!(r1, StopReason::Reached);
+            (s.integrate_to(&Bump, &mut t, &mut x, 5.0), t)
+        };
+        // Without interior samples the bump is stepped over: the check can fail.
+        assert_eq!(run(0).0, StopReason::Reached);
+        match run(3) {
+            (StopReason::Event { index: 0, t: te }, _) => {
+                assert!((te - 0.5).abs() < 1e-12, "{te}");
+            }
+            other => panic!("missed the event: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn budget_and_non_finite() {
+        let sys = Osc { w: 1.0 };
+        let mut s = Dopri5::<2>::new(1e-10, 1e-12, 1e-3);
+        let (mut t, mut x) = (0.0, [1.0, 0.0]);
+        let mut budget = 5;
+        assert_eq!(s.integrate(&sys, &mut t, &mut x, 1.0, &mut budget), StopReason::Budget);
+        assert!(t > 0.0 && t < 1.0 && budget == 0);
+        struct Blow;
+        impl OdeSystem<1> for Blow {
+            fn rhs(&self, _t: f64, x: &[f64; 1], dx: &mut [f64; 1]) {
+                dx[0] = x[0] * x[0];
+            }
+        }
+        let (mut t, mut x) = (0.0, [1.0]);
+        let r = s.integrate_to(&Blow, &mut t, &mut x, 2.0);
+        assert!(matches!(r, StopReason::StepTooSmall { .. } | StopReason::NonFinite), "{r:?}");
+        assert!(x[0].is_finite() && t < 1.0);
+    }
+
+    #[test]
+    fn serde_roundtrip_keeps_memory() {
+        let sys = Osc { w: 1.0 };
+        let mut s = Dopri5::<2>::new(1e-8, 1e-10, 1.0);
+        let (mut t, mut x) = (0.0, [1.0, 0.0]);
+        s.integrate_to(&sys, &mut t, &mut x, 0.5);
+        let bytes = postcard::to_allocvec(&s).unwrap();
+        let mut s2: Dopri5<2> = postcard::from_bytes(&bytes).unwrap();
+        assert_eq!(s, s2);
+        let (mut t2, mut x2) = (t, x);
+        s.integrate_to(&sys, &mut t, &mut x, 1.0);
+        s2.integrate_to(&sys, &mut t2, &mut x2, 1.0);
+        assert_eq!(x.map(f64::to_bits), x2.map(f64::to_bits));
+    }
+}

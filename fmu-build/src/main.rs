@@ -1,0 +1,132 @@
+//! `cargo run --release -p fmu-build`: builds every FMU of the workspace and packs it as
+//! `target/fmu/<modelIdentifier>.fmu`:
+//!
+//! ```text
+//! modelDescription.xml                 generated from the model's variable table
+//! binaries/linux64/<id>.so             the cdylib of fmus/<name>
+//! documentation/index.html             equations, variables and defaults
+//! ```
+//! It runs two cargo commands (the FMU crates and the `fmu-md` generator, in release),
+//! then zips. Options: `--debug` builds the debug profile instead.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("fmu-build lives in the workspace")
+        .to_path_buf()
+}
+
+fn target_dir(root: &Path) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from)
+}
+
+fn cargo(root: &Path, args: &[&str]) -> Result<String, String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(&cargo)
+        .args(args)
+        .current_dir(root)
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .map_err(|e| format!("cannot run {cargo}: {e}"))?;
+    if !out.status.success() {
+        return Err(format!("`cargo {}` failed", args.join(" ")));
+    }
+    String::from_utf8(out.stdout).map_err(|e| e.to_string())
+}
+
+fn pack(fmu: &Path, files: &[(String, PathBuf)]) -> Result<(), String> {
+    let file =
+        std::fs::File::create(fmu).map_err(|e| format!("cannot create {}: {e}", fmu.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .unix_permissions(0o755);
+    for (name, path) in files {
+        let data =
+            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        zip.start_file(name.as_str(), options)
+            .map_err(|e| e.to_string())?;
+        zip.write_all(&data).map_err(|e| e.to_string())?;
+    }
+    zip.finish().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn run() -> Result<(), String> {
+    let debug = std::env::args().any(|a| a == "--debug");
+    let root = workspace_root();
+    let target = target_dir(&root);
+    let profile = if debug { "debug" } else { "release" };
+    let mut build = vec![
+        "build",
+        "--quiet",
+        "--lib",
+        "--bin",
+        "fmu-md",
+        "-p",
+        "jointdf-fmus",
+    ];
+    if !debug {
+        build.push("--release");
+    }
+    let members: Vec<String> = std::fs::read_dir(root.join("fmus"))
+        .map_err(|e| format!("cannot list fmus/: {e}"))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().join("Cargo.toml").exists())
+        .map(|e| format!("fmu-{}", e.file_name().to_string_lossy()))
+        .collect();
+    for m in &members {
+        build.extend(["-p", m.as_str()]);
+    }
+    cargo(&root, &build)?;
+    let staging = target.join("fmu/staging");
+    let _ = std::fs::remove_dir_all(&staging);
+    let md = target.join(profile).join("fmu-md");
+    let out = Command::new(&md)
+        .arg(&staging)
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", md.display()))?;
+    if !out.status.success() {
+        return Err(format!(
+            "fmu-md failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let Some((id, lib)) = line.split_once(' ') else {
+            continue;
+        };
+        let so = target.join(profile).join(format!("lib{lib}.so"));
+        let dir = staging.join(id);
+        let files = vec![
+            (
+                "modelDescription.xml".to_owned(),
+                dir.join("modelDescription.xml"),
+            ),
+            (format!("binaries/linux64/{id}.so"), so),
+            (
+                "documentation/index.html".to_owned(),
+                dir.join("documentation/index.html"),
+            ),
+        ];
+        let fmu = target.join("fmu").join(format!("{id}.fmu"));
+        pack(&fmu, &files)?;
+        println!("fmu-build: wrote {}", fmu.display());
+    }
+    let _ = std::fs::remove_dir_all(&staging);
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("fmu-build: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
