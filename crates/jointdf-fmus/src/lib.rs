@@ -4,6 +4,7 @@
 #![forbid(unsafe_code)]
 
 pub mod pid;
+pub mod robot2r;
 pub mod vsc;
 
 /// One FMU of the project, for the build tool and the modelDescription tests.
@@ -28,5 +29,9 @@ macro_rules! spec {
 
 /// Every FMU the project ships.
 pub fn all() -> Vec<FmuSpec> {
-    vec![spec!(vsc::Vsc, "vsc"), spec!(pid::PidFmu, "pid")]
+    vec![
+        spec!(vsc::Vsc, "vsc"),
+        spec!(pid::PidFmu, "pid"),
+        spec!(robot2r::Robot2R, "robot2r"),
+    ]
 }

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use fmi_schema::fmi2::{Causality, Fmi2ModelDescription, ScalarVariableElement};
 use fmi_schema::traits::FmiModelDescription;
 use fmi2_export::{Model, Value};
-use jointdf_fmus::{pid::PidFmu, vsc::Vsc};
+use jointdf_fmus::{pid::PidFmu, robot2r::Robot2R, vsc::Vsc};
 
 fn committed(id: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../modelDescription/{id}.xml"))
@@ -148,6 +148,12 @@ fn vsc_round_trip_and_rules() {
 fn pid_round_trip_and_rules() {
     round_trip::<PidFmu>();
     table_rules::<PidFmu>();
+}
+
+#[test]
+fn robot2r_round_trip_and_rules() {
+    round_trip::<Robot2R>();
+    table_rules::<Robot2R>();
 }
 
 #[test]

@@ -1,0 +1,478 @@
+//! The Robot2R FMU: the coupled 2R arm with per-joint friction, dynamic backlash or
+//! flexibility (MODEL.md sec. 1-2), on the physics of `jointdf_physics::robot`.
+
+use fmi2_export::{Causality::*, Events, Model, ModelInfo, StepOutcome, Variable};
+use jointdf_physics::robot::{AdvanceError, JointModel, Outputs, Robot, RobotParams};
+use serde::{Deserialize, Serialize};
+
+/// Parameters, the two torques, and (after initialization) the simulated arm.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Robot2R {
+    pub params: RobotParams,
+    pub tau: [f64; 2],
+    /// The arm, from fmi2ExitInitializationMode on.
+    pub robot: Option<Robot>,
+    /// Outputs for the current state and torques, recomputed by `update_outputs`.
+    #[serde(skip)]
+    out: Outputs,
+}
+
+const TORQUES: &[&str] = &["tau1", "tau2"];
+
+type V = Variable<Robot2R>;
+
+static VARIABLES: [V; 49] = [
+    V::real(
+        "tau1",
+        Input,
+        "Motor torque of joint 1",
+        |m| m.tau[0],
+        |m, v| m.tau[0] = v,
+    )
+    .unit("N.m"),
+    V::real(
+        "tau2",
+        Input,
+        "Motor torque of joint 2",
+        |m| m.tau[1],
+        |m, v| m.tau[1] = v,
+    )
+    .unit("N.m"),
+    V::real_out("q1", "Link angle of joint 1", |m| m.out.q[0]).unit("rad"),
+    V::real_out("q2", "Link angle of joint 2", |m| m.out.q[1]).unit("rad"),
+    V::real_out("dq1", "Link velocity of joint 1", |m| m.out.dq[0]).unit("rad/s"),
+    V::real_out("dq2", "Link velocity of joint 2", |m| m.out.dq[1]).unit("rad/s"),
+    V::real_out(
+        "ddq1",
+        "Link acceleration of joint 1 (depends directly on the torques)",
+        |m| m.out.ddq[0],
+    )
+    .unit("rad/s2")
+    .depends_on(TORQUES),
+    V::real_out(
+        "ddq2",
+        "Link acceleration of joint 2 (depends directly on the torques)",
+        |m| m.out.ddq[1],
+    )
+    .unit("rad/s2")
+    .depends_on(TORQUES),
+    V::real_out(
+        "qm1",
+        "Motor angle of joint 1 (the link angle for rigid and friction joints)",
+        |m| m.out.qm[0],
+    )
+    .unit("rad"),
+    V::real_out(
+        "qm2",
+        "Motor angle of joint 2 (the link angle for rigid and friction joints)",
+        |m| m.out.qm[1],
+    )
+    .unit("rad"),
+    V::real_out("dqm1", "Motor velocity of joint 1", |m| m.out.dqm[0]).unit("rad/s"),
+    V::real_out("dqm2", "Motor velocity of joint 2", |m| m.out.dqm[1]).unit("rad/s"),
+    V::real_out(
+        "energy",
+        "Kinetic + spring + gravity potential energy",
+        |m| m.out.energy,
+    )
+    .unit("J"),
+    V::integer_out("impacts1", "Backlash impacts of joint 1 so far", |m| {
+        m.out.impacts[0]
+    }),
+    V::integer_out("impacts2", "Backlash impacts of joint 2 so far", |m| {
+        m.out.impacts[1]
+    }),
+    V::real(
+        "m1",
+        Parameter,
+        "Tip mass of link 1",
+        |m| m.params.m1,
+        |m, v| m.params.m1 = v,
+    )
+    .unit("kg")
+    .range(Some(0.0), None),
+    V::real(
+        "m2",
+        Parameter,
+        "Tip mass of link 2",
+        |m| m.params.m2,
+        |m, v| m.params.m2 = v,
+    )
+    .unit("kg")
+    .range(Some(0.0), None),
+    V::real(
+        "r1",
+        Parameter,
+        "Length of link 1",
+        |m| m.params.r1,
+        |m, v| m.params.r1 = v,
+    )
+    .unit("m")
+    .range(Some(0.0), None),
+    V::real(
+        "r2",
+        Parameter,
+        "Length of link 2",
+        |m| m.params.r2,
+        |m, v| m.params.r2 = v,
+    )
+    .unit("m")
+    .range(Some(0.0), None),
+    V::real(
+        "J1m",
+        Parameter,
+        "Motor inertia of joint 1 (joint side)",
+        |m| m.params.j1m,
+        |m, v| m.params.j1m = v,
+    )
+    .unit("kg.m2")
+    .range(Some(0.0), None),
+    V::real(
+        "J2m",
+        Parameter,
+        "Motor inertia of joint 2 (joint side)",
+        |m| m.params.j2m,
+        |m, v| m.params.j2m = v,
+    )
+    .unit("kg.m2")
+    .range(Some(0.0), None),
+    V::real(
+        "J1g",
+        Parameter,
+        "Gear inertia of joint 1 (joint side)",
+        |m| m.params.j1g,
+        |m, v| m.params.j1g = v,
+    )
+    .unit("kg.m2")
+    .range(Some(0.0), None),
+    V::real(
+        "J2g",
+        Parameter,
+        "Gear inertia of joint 2 (joint side)",
+        |m| m.params.j2g,
+        |m, v| m.params.j2g = v,
+    )
+    .unit("kg.m2")
+    .range(Some(0.0), None),
+    V::real(
+        "g",
+        Parameter,
+        "Gravity (0: the arm moves in the horizontal plane)",
+        |m| m.params.g,
+        |m, v| m.params.g = v,
+    )
+    .unit("m/s2"),
+    V::integer(
+        "model1",
+        Parameter,
+        "Joint 1 phenomenon: 0 rigid, 1 friction, 2 backlash, 3 flexible",
+        |m| m.params.joints[0].model.code(),
+        |m, v| {
+            if let Some(x) = JointModel::from_code(v) {
+                m.params.joints[0].model = x
+            }
+        },
+    )
+    .range(Some(0.0), Some(3.0)),
+    V::integer(
+        "model2",
+        Parameter,
+        "Joint 2 phenomenon: 0 rigid, 1 friction, 2 backlash, 3 flexible",
+        |m| m.params.joints[1].model.code(),
+        |m, v| {
+            if let Some(x) = JointModel::from_code(v) {
+                m.params.joints[1].model = x
+            }
+        },
+    )
+    .range(Some(0.0), Some(3.0)),
+    V::real(
+        "Kc1",
+        Parameter,
+        "Coulomb friction level of joint 1",
+        |m| m.params.joints[0].kc,
+        |m, v| m.params.joints[0].kc = v,
+    )
+    .unit("N.m")
+    .range(Some(0.0), None),
+    V::real(
+        "Kc2",
+        Parameter,
+        "Coulomb friction level of joint 2",
+        |m| m.params.joints[1].kc,
+        |m, v| m.params.joints[1].kc = v,
+    )
+    .unit("N.m")
+    .range(Some(0.0), None),
+    V::real(
+        "Bv1",
+        Parameter,
+        "Viscous friction of joint 1",
+        |m| m.params.joints[0].bv,
+        |m, v| m.params.joints[0].bv = v,
+    )
+    .unit("N.m.s/rad")
+    .range(Some(0.0), None),
+    V::real(
+        "Bv2",
+        Parameter,
+        "Viscous friction of joint 2",
+        |m| m.params.joints[1].bv,
+        |m, v| m.params.joints[1].bv = v,
+    )
+    .unit("N.m.s/rad")
+    .range(Some(0.0), None),
+    V::real(
+        "Fs1",
+        Parameter,
+        "Static friction level of joint 1 (>= Kc1; Fs > Kc is stiction)",
+        |m| m.params.joints[0].fs,
+        |m, v| m.params.joints[0].fs = v,
+    )
+    .unit("N.m")
+    .range(Some(0.0), None),
+    V::real(
+        "Fs2",
+        Parameter,
+        "Static friction level of joint 2 (>= Kc2; Fs > Kc is stiction)",
+        |m| m.params.joints[1].fs,
+        |m, v| m.params.joints[1].fs = v,
+    )
+    .unit("N.m")
+    .range(Some(0.0), None),
+    V::real(
+        "h1",
+        Parameter,
+        "Total backlash free play of joint 1",
+        |m| m.params.joints[0].h,
+        |m, v| m.params.joints[0].h = v,
+    )
+    .unit("rad")
+    .range(Some(0.0), None),
+    V::real(
+        "h2",
+        Parameter,
+        "Total backlash free play of joint 2",
+        |m| m.params.joints[1].h,
+        |m, v| m.params.joints[1].h = v,
+    )
+    .unit("rad")
+    .range(Some(0.0), None),
+    V::real(
+        "eps1",
+        Parameter,
+        "Restitution coefficient of the backlash impacts of joint 1 (0 inelastic, 1 elastic)",
+        |m| m.params.joints[0].eps,
+        |m, v| m.params.joints[0].eps = v,
+    )
+    .unit("1")
+    .range(Some(0.0), Some(1.0)),
+    V::real(
+        "eps2",
+        Parameter,
+        "Restitution coefficient of the backlash impacts of joint 2 (0 inelastic, 1 elastic)",
+        |m| m.params.joints[1].eps,
+        |m, v| m.params.joints[1].eps = v,
+    )
+    .unit("1")
+    .range(Some(0.0), Some(1.0)),
+    V::real(
+        "Km1",
+        Parameter,
+        "Transmission stiffness of flexible joint 1",
+        |m| m.params.joints[0].km,
+        |m, v| m.params.joints[0].km = v,
+    )
+    .unit("N.m/rad")
+    .range(Some(0.0), None),
+    V::real(
+        "Km2",
+        Parameter,
+        "Transmission stiffness of flexible joint 2",
+        |m| m.params.joints[1].km,
+        |m, v| m.params.joints[1].km = v,
+    )
+    .unit("N.m/rad")
+    .range(Some(0.0), None),
+    V::real(
+        "Bm1",
+        Parameter,
+        "Motor damping of flexible joint 1",
+        |m| m.params.joints[0].bm,
+        |m, v| m.params.joints[0].bm = v,
+    )
+    .unit("N.m.s/rad")
+    .range(Some(0.0), None),
+    V::real(
+        "Bm2",
+        Parameter,
+        "Motor damping of flexible joint 2",
+        |m| m.params.joints[1].bm,
+        |m, v| m.params.joints[1].bm = v,
+    )
+    .unit("N.m.s/rad")
+    .range(Some(0.0), None),
+    V::boolean(
+        "decoupled",
+        Parameter,
+        "The describing function's decoupled plant: no Coriolis/centrifugal or gravity terms, constant diagonal inertia",
+        |m| m.params.decoupled,
+        |m, v| m.params.decoupled = v,
+    ),
+    V::real(
+        "q1_0",
+        Parameter,
+        "Initial link angle of joint 1",
+        |m| m.params.q0[0],
+        |m, v| m.params.q0[0] = v,
+    )
+    .unit("rad"),
+    V::real(
+        "q2_0",
+        Parameter,
+        "Initial link angle of joint 2",
+        |m| m.params.q0[1],
+        |m, v| m.params.q0[1] = v,
+    )
+    .unit("rad"),
+    V::real(
+        "dq1_0",
+        Parameter,
+        "Initial link velocity of joint 1",
+        |m| m.params.dq0[0],
+        |m, v| m.params.dq0[0] = v,
+    )
+    .unit("rad/s"),
+    V::real(
+        "dq2_0",
+        Parameter,
+        "Initial link velocity of joint 2",
+        |m| m.params.dq0[1],
+        |m, v| m.params.dq0[1] = v,
+    )
+    .unit("rad/s"),
+    V::real(
+        "rtol",
+        Parameter,
+        "Relative tolerance of the internal Dormand-Prince 5(4) integrator",
+        |m| m.params.solver.rtol,
+        |m, v| m.params.solver.rtol = v,
+    )
+    .unit("1")
+    .range(Some(0.0), Some(0.1)),
+    V::real(
+        "atol",
+        Parameter,
+        "Absolute tolerance of the internal integrator (on angles and velocities)",
+        |m| m.params.solver.atol,
+        |m, v| m.params.solver.atol = v,
+    )
+    .unit("1")
+    .range(Some(0.0), None),
+    V::real(
+        "h_max",
+        Parameter,
+        "Largest internal step",
+        |m| m.params.solver.h_max,
+        |m, v| m.params.solver.h_max = v,
+    )
+    .unit("s")
+    .range(Some(0.0), None),
+    V::integer(
+        "max_steps",
+        Parameter,
+        "Internal steps allowed per doStep; past it doStep returns fmi2Discard",
+        |m| i32::try_from(m.params.solver.max_steps).unwrap_or(i32::MAX),
+        |m, v| m.params.solver.max_steps = u32::try_from(v).unwrap_or(1),
+    )
+    .range(Some(1.0), None),
+];
+
+static INFO: ModelInfo = ModelInfo {
+    model_identifier: "Robot2R",
+    model_name: "Robot2R",
+    description: "Planar 2R robot arm with friction, dynamic backlash with impacts, or flexibility at each joint",
+    version: env!("CARGO_PKG_VERSION"),
+    author: "jointdf",
+    default_stop_time: 10.0,
+    default_step_size: 1e-3,
+    can_get_and_set_fmu_state: true,
+    documentation_html: include_str!("robot2r.html"),
+};
+
+impl Model for Robot2R {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn variables() -> &'static [Variable<Self>] {
+        &VARIABLES
+    }
+
+    fn new() -> Self {
+        let mut m = Self::default();
+        m.update_outputs();
+        m
+    }
+
+    fn initialize(&mut self, start_time: f64) -> Result<(), String> {
+        let robot = Robot::new_at(self.params.clone(), start_time).map_err(|e| e.to_string())?;
+        self.robot = Some(robot);
+        Ok(())
+    }
+
+    fn update_outputs(&mut self) {
+        self.out = match &self.robot {
+            Some(robot) => robot.outputs(self.tau),
+            // Before initialization: the initial state, if the parameters allow one.
+            None => Robot::new(self.params.clone())
+                .map(|r| r.outputs(self.tau))
+                .unwrap_or_default(),
+        };
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64, events: &mut Events) -> Result<StepOutcome, String> {
+        let Some(robot) = self.robot.as_mut() else {
+            return Err("the arm is not initialized".into());
+        };
+        let t_end = robot.time() + h;
+        let before = (robot.modes(), robot.outputs(self.tau).impacts);
+        let result = robot.advance(t_end, self.tau);
+        if events.enabled {
+            let (modes, impacts) = (robot.modes(), robot.outputs(self.tau).impacts);
+            for j in 0..2 {
+                if impacts[j] != before.1[j] {
+                    events.log(|| {
+                        format!(
+                            "joint {}: {} impact(s) before t = {}",
+                            j + 1,
+                            impacts[j] - before.1[j],
+                            robot.time()
+                        )
+                    });
+                }
+                if modes[j] != before.0[j] {
+                    events.log(|| {
+                        format!(
+                            "joint {}: mode {:?} -> {:?} before t = {}",
+                            j + 1,
+                            before.0[j],
+                            modes[j],
+                            robot.time()
+                        )
+                    });
+                }
+            }
+        }
+        match result {
+            Ok(()) => Ok(StepOutcome::Done),
+            Err(e @ (AdvanceError::Budget { .. } | AdvanceError::StepTooSmall { .. })) => {
+                Ok(StepOutcome::Discard {
+                    t_reached: robot.time(),
+                    message: e.to_string(),
+                })
+            }
+            Err(e @ AdvanceError::NonFinite { .. }) => Err(e.to_string()),
+        }
+    }
+}
