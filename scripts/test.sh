@@ -1,0 +1,137 @@
+#!/usr/bin/env bash
+# The test command of jointdf: bash scripts/test.sh
+#
+# 1. checks the prerequisites and stops at once, with one line saying what to install,
+#    when one is missing;
+# 2. creates or updates .venv (at the repository root) from tests/requirements.txt,
+#    reinstalling only when that file (or the Python version) changed;
+# 3. runs, in this order: cargo fmt --check, cargo clippy -D warnings, the FMU build,
+#    cargo test (release), pytest on tests/; a failing step does not hide the others,
+#    except that the tests of the FMUs are not run against stale FMUs when the FMU
+#    build fails;
+# 4. prints a summary, and exits non-zero if any step failed.
+#
+# Environment: PYTHON (default python3) is the interpreter the venv is made from;
+# CI=true makes the Python tests fail (instead of skip) on a missing FMU.
+set -euo pipefail
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+repo=$(pwd)
+
+die() {
+    echo "scripts/test.sh: $*" >&2
+    exit 2
+}
+
+# ---------------------------------------------------------------- prerequisites
+command -v cargo >/dev/null 2>&1 \
+    || die "cargo not found: install Rust >= 1.88 (https://rustup.rs)"
+cargo fmt --version >/dev/null 2>&1 \
+    || die "rustfmt not found: rustup component add rustfmt"
+cargo clippy --version >/dev/null 2>&1 \
+    || die "clippy not found: rustup component add clippy"
+command -v cc >/dev/null 2>&1 \
+    || die "no C compiler/linker (cc) found: apt-get install -y gcc libc6-dev"
+have_libclang() {
+    [ -n "${LIBCLANG_PATH:-}" ] && compgen -G "${LIBCLANG_PATH}/libclang*.so*" >/dev/null && return 0
+    ldconfig -p 2>/dev/null | grep -q 'libclang[-.0-9]*\.so' && return 0
+    compgen -G '/usr/lib/llvm-*/lib/libclang*.so*' >/dev/null && return 0
+    compgen -G '/usr/lib/*/libclang*.so*' >/dev/null && return 0
+    return 1
+}
+have_libclang \
+    || die "libclang not found (bindgen of the fmi crate needs it): apt-get install -y libclang-dev"
+python=${PYTHON:-python3}
+command -v "$python" >/dev/null 2>&1 \
+    || die "$python not found: apt-get install -y python3 python3-venv (Python >= 3.11)"
+"$python" -c 'import sys; sys.exit(sys.version_info < (3, 11))' \
+    || die "$python is $("$python" -c 'import platform; print(platform.python_version())'), the tests need Python >= 3.11"
+"$python" -c 'import venv, ensurepip' >/dev/null 2>&1 \
+    || die "$python cannot create a venv (no venv/ensurepip module): apt-get install -y python3-venv"
+
+# ------------------------------------------------------------------------- venv
+# Reused while it runs the same Python as $python; reinstalled when
+# tests/requirements.txt changed (the stamp holds its hash and the Python version).
+venv="$repo/.venv"
+stamp="$venv/.requirements.stamp"
+pyver() { "$1" -c 'import sys; print(sys.version.split()[0], sys.implementation.name)' 2>/dev/null; }
+base_version=$(pyver "$python")
+want="$(sha256sum tests/requirements.txt | cut -d' ' -f1) $base_version"
+if [ "$(pyver "$venv/bin/python")" != "$base_version" ]; then
+    [ -e "$venv" ] && echo "==> .venv does not run $python ($base_version): recreating it"
+    rm -rf "$venv"
+    "$python" -m venv "$venv" || die "could not create .venv with $python -m venv"
+fi
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] \
+    && "$venv/bin/python" -c 'import fmpy, pytest, numpy' >/dev/null 2>&1; then
+    echo "==> .venv is up to date with tests/requirements.txt"
+else
+    echo "==> installing tests/requirements.txt into .venv"
+    rm -f "$stamp"
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
+        --no-input -r tests/requirements.txt \
+        || die "pip could not install tests/requirements.txt into .venv (see the pip output above)"
+    echo "$want" >"$stamp"
+fi
+
+# ------------------------------------------------------------------------ steps
+# Same flags for every cargo call, so that nothing is rebuilt for a changed environment.
+export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-$([ -t 1 ] && echo auto || echo never)}
+export CARGO_TERM_PROGRESS_WHEN=never
+if [ -n "${CI:-}" ]; then
+    # A fresh clone builds from scratch: incremental compilation only costs time there.
+    export CARGO_INCREMENTAL=0
+fi
+
+names=()
+results=()
+times=()
+failed=0
+
+step() { # step NAME COMMAND...: run it, record the outcome and the time
+    local name=$1
+    shift
+    echo
+    echo "==> $name"
+    local t0=$SECONDS rc=0
+    "$@" || rc=$?
+    names+=("$name")
+    times+=($((SECONDS - t0)))
+    if [ "$rc" -eq 0 ]; then
+        results+=("ok")
+    else
+        results+=("FAILED (exit $rc)")
+        failed=1
+    fi
+    return "$rc"
+}
+
+skip() { # skip NAME REASON
+    names+=("$1")
+    times+=(0)
+    results+=("NOT RUN ($2)")
+    failed=1
+}
+
+t_start=$SECONDS
+step "cargo fmt --check" cargo fmt --all -- --check || true
+step "cargo clippy" cargo clippy --workspace --all-targets -- -D warnings || true
+if step "FMU build" cargo run --release -p fmu-build; then
+    step "cargo test" cargo test --workspace --release || true
+    step "pytest" "$venv/bin/python" -m pytest tests/ -q -p no:cacheprovider || true
+else
+    skip "cargo test" "the FMU build failed"
+    skip "pytest" "the FMU build failed"
+fi
+
+# ---------------------------------------------------------------------- summary
+echo
+echo "==> summary ($((SECONDS - t_start)) s)"
+for i in "${!names[@]}"; do
+    printf '  %-20s %-32s %4ss\n' "${names[$i]}" "${results[$i]}" "${times[$i]}"
+done
+if [ "$failed" -ne 0 ]; then
+    echo "FAILED"
+    exit 1
+fi
+echo "all passed"
