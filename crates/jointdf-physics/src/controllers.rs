@@ -57,7 +57,14 @@ pub struct VscParams {
 
 impl Default for VscParams {
     fn default() -> Self {
-        Self { order: SurfaceOrder::First, k: 10.0, tau_max: 10.0, c: 2.5, xi: 2.5, omega_n: 10.0 }
+        Self {
+            order: SurfaceOrder::First,
+            k: 10.0,
+            tau_max: 10.0,
+            c: 2.5,
+            xi: 2.5,
+            omega_n: 10.0,
+        }
     }
 }
 
@@ -99,7 +106,10 @@ fn check(name: &'static str, value: f64, ok: bool, rule: &str) -> Result<(), Par
     if value.is_finite() && ok {
         Ok(())
     } else {
-        Err(ParamError { name, message: format!("{name} = {value} is invalid: it must be {rule}") })
+        Err(ParamError {
+            name,
+            message: format!("{name} = {value} is invalid: it must be {rule}"),
+        })
     }
 }
 
@@ -107,7 +117,12 @@ impl VscParams {
     /// Rejects non-finite or physically meaningless gains.
     pub fn validate(&self) -> Result<(), ParamError> {
         check("K", self.k, self.k >= 0.0, "finite and >= 0")?;
-        check("tau_max", self.tau_max, self.tau_max > 0.0, "finite and > 0")?;
+        check(
+            "tau_max",
+            self.tau_max,
+            self.tau_max > 0.0,
+            "finite and > 0",
+        )?;
         check("c", self.c, true, "finite")?;
         check("xi", self.xi, true, "finite")?;
         check("omega_n", self.omega_n, true, "finite")
@@ -118,7 +133,9 @@ impl VscParams {
         match self.order {
             SurfaceOrder::First => err.de + self.c * err.e,
             SurfaceOrder::Second => {
-                err.dde + 2.0 * self.xi * self.omega_n * err.de + self.omega_n * self.omega_n * err.e
+                err.dde
+                    + 2.0 * self.xi * self.omega_n * err.de
+                    + self.omega_n * self.omega_n * err.e
             }
         }
     }
@@ -140,7 +157,12 @@ pub struct PidParams {
 
 impl Default for PidParams {
     fn default() -> Self {
-        Self { kp: 50.0, ki: 10.0, kd: 20.0, tau_max: 10.0 }
+        Self {
+            kp: 50.0,
+            ki: 10.0,
+            kd: 20.0,
+            tau_max: 10.0,
+        }
     }
 }
 
@@ -150,7 +172,12 @@ impl PidParams {
         check("Kp", self.kp, true, "finite")?;
         check("Ki", self.ki, true, "finite")?;
         check("Kd", self.kd, true, "finite")?;
-        check("tau_max", self.tau_max, self.tau_max > 0.0, "finite and > 0")
+        check(
+            "tau_max",
+            self.tau_max,
+            self.tau_max > 0.0,
+            "finite and > 0",
+        )
     }
 }
 
@@ -164,7 +191,10 @@ pub struct Pid {
 impl Pid {
     /// `sat(Kp e + Ki int(e) + Kd e', tau_max)`.
     pub fn tau(&self, p: &PidParams, err: ErrorSignals) -> f64 {
-        sat(p.kp * err.e + p.ki * self.integral + p.kd * err.de, p.tau_max)
+        sat(
+            p.kp * err.e + p.ki * self.integral + p.kd * err.de,
+            p.tau_max,
+        )
     }
 
     /// Advance the integral over a step of length `h` with `e` held.
@@ -187,10 +217,17 @@ mod tests {
 
     #[test]
     fn surfaces_follow_eq_5() {
-        let err = ErrorSignals { e: 0.1, de: -0.2, dde: 0.3 };
+        let err = ErrorSignals {
+            e: 0.1,
+            de: -0.2,
+            dde: 0.3,
+        };
         let fom = VscParams::default();
         assert!((fom.sigma(err) - (-0.2 + 2.5 * 0.1)).abs() < 1e-15);
-        let som = VscParams { order: SurfaceOrder::Second, ..VscParams::default() };
+        let som = VscParams {
+            order: SurfaceOrder::Second,
+            ..VscParams::default()
+        };
         assert!((som.sigma(err) - (0.3 + 2.0 * 2.5 * 10.0 * -0.2 + 100.0 * 0.1)).abs() < 1e-12);
         assert!((som.tau(err) - 10.0 * som.sigma(err)).abs() < 1e-15);
         let far = ErrorSignals { e: 1.0, ..err };
@@ -199,9 +236,15 @@ mod tests {
 
     #[test]
     fn validation_names_the_parameter() {
-        let bad = VscParams { tau_max: -1.0, ..VscParams::default() };
+        let bad = VscParams {
+            tau_max: -1.0,
+            ..VscParams::default()
+        };
         assert_eq!(bad.validate().unwrap_err().name, "tau_max");
-        let bad = PidParams { kd: f64::NAN, ..PidParams::default() };
+        let bad = PidParams {
+            kd: f64::NAN,
+            ..PidParams::default()
+        };
         assert_eq!(bad.validate().unwrap_err().name, "Kd");
     }
 }

@@ -23,7 +23,10 @@
 //!   exactly (a projected state) and moves into `g > 0` is therefore not detected again at
 //!   its own root.
 //!
-//! Everything is fixed size (`[f64; N]`): no heap allocation per step.
+//! Everything is fixed size (`(f64; N)`): no heap allocation per step.
+
+// The Runge-Kutta stage loops index several arrays with one component index.
+#![allow(clippy::needless_range_loop)]
 
 use serde::{Deserialize, Serialize};
 
@@ -315,6 +318,10 @@ impl<const N: usize> Dopri5<N> {
             let clipped = remaining <= h_prop;
             let t1 = if clipped { t_end } else { *t + h_prop };
             let h = t1 - *t;
+            if h.is_nan() || h <= 0.0 {
+                // t + h == t: the step size is below the resolution of t.
+                return StopReason::StepTooSmall { h: h_prop };
+            }
             *budget -= 1;
 
             k[0] = k1;
@@ -375,9 +382,7 @@ impl<const N: usize> Dopri5<N> {
             if nev > 0 {
                 let mut g1 = [0.0; MAX_EVENTS];
                 sys.events(t1, &x1, &mut g1);
-                if let Some((index, theta)) =
-                    self.locate(sys, nev, *t, x, &x1, h, &k, &g0, &g1)
-                {
+                if let Some((index, theta)) = self.locate(sys, nev, *t, x, &x1, h, &k, &g0, &g1) {
                     self.stats.events += 1;
                     let (t_ev, x_ev) = if theta >= 1.0 {
                         (t1, x1)
@@ -460,7 +465,13 @@ impl<const N: usize> Dopri5<N> {
     }
 
     /// Hairer's initial step-size guess.
-    fn initial_step<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, x: &[f64; N], f0: &[f64; N]) -> f64 {
+    fn initial_step<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &[f64; N],
+        f0: &[f64; N],
+    ) -> f64 {
         let mut dnf = 0.0;
         let mut dny = 0.0;
         for i in 0..N {
@@ -496,7 +507,11 @@ impl<const N: usize> Dopri5<N> {
             (0.01 / der12).powf(0.2)
         };
         let h = (100.0 * h).min(h1).min(self.h_max);
-        if h.is_finite() && h > 0.0 { h } else { 1e-6_f64.min(self.h_max) }
+        if h.is_finite() && h > 0.0 {
+            h
+        } else {
+            1e-6_f64.min(self.h_max)
+        }
     }
 
     /// Finds the earliest event in the accepted step `[t, t + h]`; returns its index and
@@ -526,7 +541,11 @@ impl<const N: usize> Dopri5<N> {
         let mut prev_theta = 0.0;
         let mut prev_g = *g0;
         for j in 1..=m + 1 {
-            let theta = if j == m + 1 { 1.0 } else { j as f64 / (m + 1) as f64 };
+            let theta = if j == m + 1 {
+                1.0
+            } else {
+                j as f64 / (m + 1) as f64
+            };
             let mut gj = [0.0; MAX_EVENTS];
             if j == m + 1 {
                 gj = *g1;
@@ -536,7 +555,8 @@ impl<const N: usize> Dopri5<N> {
             for ev in 0..nev {
                 let dir = sys.direction(ev);
                 if dir.crosses(prev_g[ev], gj[ev]) {
-                    let root = self.refine(&eval, ev, dir, prev_theta, prev_g[ev], theta, gj[ev], t, h);
+                    let root =
+                        self.refine(&eval, ev, dir, prev_theta, prev_g[ev], theta, gj[ev], t, h);
                     match best {
                         Some((_, b)) if b <= root => {}
                         _ => best = Some((ev, root)),
@@ -582,7 +602,11 @@ impl<const N: usize> Dopri5<N> {
             if b - a <= tol {
                 break;
             }
-            let mut mid = if gb != ga { b - gb * (b - a) / (gb - ga) } else { f64::NAN };
+            let mut mid = if gb != ga {
+                b - gb * (b - a) / (gb - ga)
+            } else {
+                f64::NAN
+            };
             if !(mid > a && mid < b) {
                 mid = 0.5 * (a + b);
             }
@@ -663,7 +687,7 @@ fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
     x.iter().all(|v| v.is_finite())
 }
 
-/// Serde for `Option<[f64; N]>` with a const-generic `N` (serde's own impls stop at
+/// Serde for `Option<(f64; N)>` with a const-generic `N` (serde's own impls stop at
 /// fixed lengths): written as an optional sequence.
 mod opt_array {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -715,14 +739,25 @@ mod tests {
         let mut worst: f64 = 0.0;
         for n in 1..=100 {
             let te = 0.1 * n as f64;
-            assert_eq!(s.integrate_to(&sys, &mut t, &mut x, te), StopReason::Reached);
+            assert_eq!(
+                s.integrate_to(&sys, &mut t, &mut x, te),
+                StopReason::Reached
+            );
             assert_eq!(t, te);
             worst = worst.max((x[0] - (3.0 * te).cos()).abs());
             worst = worst.max((x[1] + 3.0 * (3.0 * te).sin()).abs());
         }
         assert!(worst < 1e-8, "max error {worst:e}");
-        // Smooth continuation: step size kept across calls, few steps.
-        assert!(s.stats().accepted < 700, "{:?}", s.stats());
+        // Smooth continuation: the step size is kept across calls, so 100 calls cost at
+        // most about one extra (clipped) step each compared with one call.
+        let mut one = Dopri5::<2>::new(1e-10, 1e-12, 0.1);
+        let (mut t1, mut x1) = (0.0, [1.0, 0.0]);
+        one.integrate_to(&sys, &mut t1, &mut x1, 10.0);
+        let (chunked, single) = (s.stats().accepted, one.stats().accepted);
+        assert!(
+            chunked <= single + 100,
+            "{chunked} steps in 100 calls vs {single} in one"
+        );
     }
 
     #[test]
@@ -767,7 +802,10 @@ mod tests {
                 StopReason::Event { index, t: te } => {
                     assert_eq!(index, 0);
                     let exact = t0 * (2 * k + 1) as f64;
-                    assert!((te - exact).abs() < 1e-12 * exact.max(1.0), "{te} vs {exact}");
+                    assert!(
+                        (te - exact).abs() < 1e-12 * exact.max(1.0),
+                        "{te} vs {exact}"
+                    );
                     assert!(x[0].abs() < 1e-12, "x at event {}", x[0]);
                     x[0] = 0.0;
                     x[1] = -x[1];
@@ -824,7 +862,10 @@ mod tests {
         let mut s = Dopri5::<2>::new(1e-10, 1e-12, 1e-3);
         let (mut t, mut x) = (0.0, [1.0, 0.0]);
         let mut budget = 5;
-        assert_eq!(s.integrate(&sys, &mut t, &mut x, 1.0, &mut budget), StopReason::Budget);
+        assert_eq!(
+            s.integrate(&sys, &mut t, &mut x, 1.0, &mut budget),
+            StopReason::Budget
+        );
         assert!(t > 0.0 && t < 1.0 && budget == 0);
         struct Blow;
         impl OdeSystem<1> for Blow {
@@ -832,10 +873,25 @@ mod tests {
                 dx[0] = x[0] * x[0];
             }
         }
+        let mut s1 = Dopri5::<1>::new(1e-10, 1e-12, 1e-3);
         let (mut t, mut x) = (0.0, [1.0]);
-        let r = s.integrate_to(&Blow, &mut t, &mut x, 2.0);
-        assert!(matches!(r, StopReason::StepTooSmall { .. } | StopReason::NonFinite), "{r:?}");
+        let r = s1.integrate_to(&Blow, &mut t, &mut x, 2.0);
+        assert!(
+            matches!(r, StopReason::StepTooSmall { .. } | StopReason::NonFinite),
+            "{r:?}"
+        );
         assert!(x[0].is_finite() && t < 1.0);
+    }
+
+    #[test]
+    fn step_below_time_resolution_stops_instead_of_spinning() {
+        let sys = Osc { w: 1.0 };
+        let mut s = Dopri5::<2>::new(1e-8, 1e-10, 1e-300);
+        let (mut t, mut x) = (1.0, [1.0, 0.0]);
+        let mut budget = u32::MAX;
+        let r = s.integrate(&sys, &mut t, &mut x, 2.0, &mut budget);
+        assert!(matches!(r, StopReason::StepTooSmall { .. }), "{r:?}");
+        assert_eq!((t, budget), (1.0, u32::MAX));
     }
 
     #[test]

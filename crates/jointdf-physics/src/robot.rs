@@ -38,18 +38,24 @@
 //! [`Robot::advance`] (new torques) the modes are made consistent with the state and the
 //! torques.
 //!
-//! **Impacts** (generalised eq. 4): an impulse `p` on motor `i` and on link coordinate
-//! `i`, velocity jumps `-p / J_i` and `A^-1 e_i p` (`A` = `M` plus the motor inertia of a
-//! joint in contact), with `p` such that the relative velocity reverses by the factor
-//! `eps_i`. For the decoupled joint this is exactly eq. (4a, 4b). A stuck friction joint
-//! does not resist an impulse (friction torque is bounded).
+//! **Impacts** (generalised eq. 4): the impulse `p` of backlash joint `i` acts on motor
+//! `i` and on link coordinate `i`, velocity jumps `-p / J_i` and `M^-1 e_i p`, with `p`
+//! such that the relative velocity reverses by the factor `eps_i`. For the decoupled
+//! joint this is exactly eq. (4a, 4b). When both backlash joints are at a side of their
+//! play at once (one in contact while the other hits, or both hitting), the two impulses
+//! are solved together as a 2x2 linear complementarity problem on the Delassus matrix
+//! `W = diag(1/J) + S M^-1 S`: Newton's law at the approaching sides, and a contact may
+//! open but never pulls. A stuck friction joint does not resist an impulse (its friction
+//! torque is bounded) and starts sliding.
 //!
 //! **Accumulation**: after an impact, if the pushing torque drives the motor back into
 //! the wall with relative acceleration `a > 0`, the rebound of speed `v` returns after
 //! `2 v / a`. When that return time is below [`ACCUMULATION_TIME`] (a thousandth of a
 //! 1 ms communication step) and the contact torque has the pushing sign, the impact
-//! sequence is taken as accumulated: a last inelastic impulse and contact mode. The
-//! contact ends when its torque changes sign. With `h = 0` the joint is in permanent
+//! sequence is taken as accumulated: a last inelastic impulse and contact mode. Which
+//! contacts close is the solution of the complementarity problem on the contact torques
+//! (closed contacts push, open sides do not close). A contact ends when its torque
+//! changes sign. With `h = 0` the joint is in permanent
 //! contact (the side changes without an impact when the torque reverses).
 //!
 //! # Energy
@@ -60,6 +66,9 @@
 //! decoupled plant, which has no gravity). Without input power it never increases;
 //! frictionless rigid joints and elastic backlash (`eps = 1`) conserve it.
 
+// Joint loops index several per-joint arrays (state slots, modes, constants) at once.
+#![allow(clippy::needless_range_loop)]
+
 mod params;
 
 pub use params::{JointModel, JointParams, ParamError, RobotParams, SolverParams};
@@ -69,7 +78,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// Return time of a rebound below which a backlash impact sequence counts as
-/// accumulated and the joint switches to contact mode [s].
+/// accumulated and the joint switches to contact mode (s).
 pub const ACCUMULATION_TIME: f64 = 1e-6;
 
 /// The hybrid mode of one joint.
@@ -103,11 +112,19 @@ impl JointMode {
     }
 
     fn contact(side: f64) -> Self {
-        if side > 0.0 { JointMode::ContactPos } else { JointMode::ContactNeg }
+        if side > 0.0 {
+            JointMode::ContactPos
+        } else {
+            JointMode::ContactNeg
+        }
     }
 
     fn sliding(sign: f64) -> Self {
-        if sign > 0.0 { JointMode::SlidingPos } else { JointMode::SlidingNeg }
+        if sign > 0.0 {
+            JointMode::SlidingPos
+        } else {
+            JointMode::SlidingNeg
+        }
     }
 
     /// Whether the motor state is integrated separately (free play, flexible).
@@ -134,7 +151,7 @@ pub enum JointEventKind {
 /// The most recent joint event.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct JointEvent {
-    /// Time of the event [s].
+    /// Time of the event (s).
     pub t: f64,
     /// Joint index (0 or 1).
     pub joint: usize,
@@ -145,18 +162,18 @@ pub struct JointEvent {
 /// Outputs of the arm at one time (INTERFACE.md's Robot2R outputs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Outputs {
-    /// Link angles [rad] (`q1`, `q2`).
+    /// Link angles (rad) (`q1`, `q2`).
     pub q: [f64; 2],
-    /// Link velocities [rad/s] (`dq1`, `dq2`).
+    /// Link velocities (rad/s) (`dq1`, `dq2`).
     pub dq: [f64; 2],
-    /// Link accelerations [rad/s^2] (`ddq1`, `ddq2`) for the given torques (direct
+    /// Link accelerations (rad/s^2) (`ddq1`, `ddq2`) for the given torques (direct
     /// feedthrough); the constrained ones in stick and contact modes.
     pub ddq: [f64; 2],
-    /// Motor angles [rad] (`qm1`, `qm2`); equal to `q` for rigid and friction joints.
+    /// Motor angles (rad) (`qm1`, `qm2`); equal to `q` for rigid and friction joints.
     pub qm: [f64; 2],
-    /// Motor velocities [rad/s] (`dqm1`, `dqm2`).
+    /// Motor velocities (rad/s) (`dqm1`, `dqm2`).
     pub dqm: [f64; 2],
-    /// Kinetic + spring + gravity potential energy [J] (see the module docs).
+    /// Kinetic + spring + gravity potential energy (J) (see the module docs).
     pub energy: f64,
     /// Backlash impacts so far (`impacts1`, `impacts2`).
     pub impacts: [i32; 2],
@@ -169,7 +186,7 @@ pub struct Outputs {
 pub enum AdvanceError {
     /// The internal step budget (`max_steps`) ran out at `t_reached`.
     Budget {
-        /// Time reached [s].
+        /// Time reached (s).
         t_reached: f64,
         /// The budget that was used up.
         steps: u32,
@@ -177,13 +194,13 @@ pub enum AdvanceError {
     /// The step size fell below the floating-point floor at `t`: the tolerance cannot be
     /// met.
     StepTooSmall {
-        /// Time reached [s].
+        /// Time reached (s).
         t: f64,
     },
     /// A torque or the end time is not finite, or the state would become non-finite
     /// after `t`.
     NonFinite {
-        /// Time reached [s].
+        /// Time reached (s).
         t: f64,
     },
 }
@@ -233,6 +250,8 @@ struct Consts {
     a2: f64,
     /// `m2 r2^2`.
     a3: f64,
+    /// `m2 r2^2` in `M12` (0 when decoupled).
+    a3_off: f64,
     /// Motor inertia locked to the link diagonal (rigid, friction), else 0.
     lock: [f64; 2],
     /// `g (m1+m2) r1` (0 when decoupled).
@@ -259,12 +278,19 @@ impl Consts {
                 jm: jm[i],
             }
         });
-        let lock = [0, 1].map(|i| if j[i].model.has_separate_motor() { 0.0 } else { jm[i] });
+        let lock = [0, 1].map(|i| {
+            if j[i].model.has_separate_motor() {
+                0.0
+            } else {
+                jm[i]
+            }
+        });
         let coupled = if p.decoupled { 0.0 } else { 1.0 };
         Consts {
             a1: (p.m1 + p.m2) * p.r1 * p.r1 + p.m2 * p.r2 * p.r2,
             a2: coupled * p.m2 * p.r1 * p.r2,
             a3: p.m2 * p.r2 * p.r2,
+            a3_off: coupled * p.m2 * p.r2 * p.r2,
             lock,
             gc1: coupled * p.g * (p.m1 + p.m2) * p.r1,
             gc2: coupled * p.g * p.m2 * p.r2,
@@ -275,10 +301,14 @@ impl Consts {
     /// `M(q)` as `[M11, M12, M22]` and `c + g`.
     #[inline]
     fn mass_bias(&self, q: [f64; 2], dq: [f64; 2]) -> ([f64; 3], [f64; 2]) {
-        let (s2, c2) = if self.a2 != 0.0 { q[1].sin_cos() } else { (0.0, 0.0) };
+        let (s2, c2) = if self.a2 != 0.0 {
+            q[1].sin_cos()
+        } else {
+            (0.0, 0.0)
+        };
         let m = [
             self.a1 + 2.0 * self.a2 * c2 + self.lock[0],
-            self.a3 + self.a2 * c2,
+            self.a3_off + self.a2 * c2,
             self.a3 + self.lock[1],
         ];
         let mut bias = [
@@ -299,7 +329,7 @@ impl Consts {
         let c2 = if self.a2 != 0.0 { q2.cos() } else { 0.0 };
         [
             self.a1 + 2.0 * self.a2 * c2 + self.lock[0],
-            self.a3 + self.a2 * c2,
+            self.a3_off + self.a2 * c2,
             self.a3 + self.lock[1],
         ]
     }
@@ -399,7 +429,10 @@ impl<'a> Sys<'a> {
             .iter()
             .any(|m| !matches!(m, JointMode::Rigid | JointMode::Flexible));
         let dyn_events = modes.iter().any(|m| {
-            matches!(m, JointMode::Stuck | JointMode::ContactPos | JointMode::ContactNeg)
+            matches!(
+                m,
+                JointMode::Stuck | JointMode::ContactPos | JointMode::ContactNeg
+            )
         });
         let norm_dim = 4 + 2 * modes.iter().filter(|m| m.separate()).count();
         Sys {
@@ -425,6 +458,11 @@ impl OdeSystem<8> for Sys<'_> {
             if self.modes[i].separate() {
                 dx[ID + i] = x[IW + i] - x[IDQ + i];
                 dx[IW + i] = d.ddqm[i];
+            } else if self.modes[i].contact_side().is_some() {
+                // Contact: the gap is fixed, the motor velocity follows the link's
+                // (bit-identically: same increments from the same value).
+                dx[ID + i] = 0.0;
+                dx[IW + i] = d.ddq[i];
             } else {
                 // Locked motor: its state is slaved to the link (set at mode changes).
                 dx[ID + i] = 0.0;
@@ -497,8 +535,7 @@ impl Hybrid {
             for i in 0..2 {
                 match self.modes[i] {
                     JointMode::Stuck => {
-                        let d = dynamics(c, &self.modes, &self.x, tau);
-                        let f = d.hold[i];
+                        let f = dynamics(c, &self.modes, &self.x, tau).hold[i];
                         if f.abs() > c.j[i].fs {
                             self.modes[i] = JointMode::sliding(f);
                             self.record(t, i, JointEventKind::Breakaway);
@@ -513,28 +550,10 @@ impl Hybrid {
                         self.modes[i] = JointMode::SlidingPos;
                         changed = true;
                     }
-                    JointMode::Free => {
-                        let hh = c.j[i].half_h;
-                        for s in [1.0, -1.0] {
-                            if s * self.x[ID + i] >= hh {
-                                changed |= self.handle_wall(c, i, s, tau, t);
-                                if self.modes[i] != JointMode::Free {
-                                    break;
-                                }
-                            }
-                        }
-                    }
-                    JointMode::ContactPos | JointMode::ContactNeg => {
-                        let s = self.modes[i].contact_side().unwrap_or(1.0);
-                        let d = dynamics(c, &self.modes, &self.x, tau);
-                        if s * d.hold[i] < 0.0 {
-                            self.release(i, t);
-                            changed = true;
-                        }
-                    }
                     _ => {}
                 }
             }
+            changed |= self.resolve_backlash(c, tau, t, None);
             if !changed {
                 break;
             }
@@ -543,143 +562,356 @@ impl Hybrid {
         any
     }
 
-    fn release(&mut self, i: usize, t: f64) {
-        self.modes[i] = JointMode::Free;
-        self.x[IW + i] = self.x[IDQ + i];
-        self.record(t, i, JointEventKind::ContactEnd);
-    }
-
-    /// Applies the reset of event `index` located at time `t`.
-    fn handle_event(&mut self, c: &Consts, index: usize, tau: [f64; 2], t: f64) {
+    /// Applies the reset of event `index` located at time `t`; returns whether anything
+    /// changed (a reset is refused when the re-stepped state does not confirm the event).
+    fn handle_event(&mut self, c: &Consts, index: usize, tau: [f64; 2], t: f64) -> bool {
         let i = (index / 2).min(1);
         match self.modes[i] {
             JointMode::SlidingPos | JointMode::SlidingNeg => {
                 self.x[IDQ + i] = 0.0;
                 self.modes[i] = JointMode::Stuck;
                 self.record(t, i, JointEventKind::Stop);
+                true
             }
             JointMode::Stuck => {
                 let f = dynamics(c, &self.modes, &self.x, tau).hold[i];
-                // Only if the (re-stepped) state confirms it; otherwise the next step
-                // locates the crossing again a little later.
                 if f.abs() > c.j[i].fs {
                     self.modes[i] = JointMode::sliding(f);
                     self.record(t, i, JointEventKind::Breakaway);
+                    true
+                } else {
+                    false
                 }
             }
             JointMode::Free => {
-                let s = if index % 2 == 0 { 1.0 } else { -1.0 };
-                self.handle_wall(c, i, s, tau, t);
+                let s = if index.is_multiple_of(2) { 1.0 } else { -1.0 };
+                self.resolve_backlash(c, tau, t, Some((i, s)))
             }
-            JointMode::ContactPos | JointMode::ContactNeg => {
-                let s = self.modes[i].contact_side().unwrap_or(1.0);
-                let lam = dynamics(c, &self.modes, &self.x, tau).hold[i];
-                if s * lam < 0.0 {
-                    self.release(i, t);
+            JointMode::ContactPos | JointMode::ContactNeg => self.resolve_backlash(c, tau, t, None),
+            JointMode::Rigid | JointMode::Flexible => false,
+        }
+    }
+
+    /// Side (`+1`, `-1`) of each backlash joint that is at a side of its play (in
+    /// contact, or in free play at or beyond a wall), 0 for the others. `forced` is a
+    /// wall the integrator located.
+    fn active_sides(&self, c: &Consts, tau: [f64; 2], forced: Option<(usize, f64)>) -> [f64; 2] {
+        let mut side = [0.0; 2];
+        for k in 0..2 {
+            if c.j[k].model != JointModel::Backlash {
+                continue;
+            }
+            if let Some((fk, fs)) = forced
+                && fk == k
+            {
+                side[k] = fs;
+                continue;
+            }
+            side[k] = match self.modes[k] {
+                JointMode::ContactPos => 1.0,
+                JointMode::ContactNeg => -1.0,
+                JointMode::Free => {
+                    let hh = c.j[k].half_h;
+                    let d = self.x[ID + k];
+                    if hh > 0.0 {
+                        if d >= hh {
+                            1.0
+                        } else if d <= -hh {
+                            -1.0
+                        } else {
+                            0.0
+                        }
+                    } else {
+                        // No play: the side is where the motor is heading.
+                        let v = self.x[IW + k] - self.x[IDQ + k];
+                        let v = if v != 0.0 {
+                            v
+                        } else {
+                            let dy = dynamics(c, &self.modes, &self.x, tau);
+                            dy.ddqm[k] - dy.ddq[k]
+                        };
+                        if v > 0.0 {
+                            1.0
+                        } else if v < 0.0 {
+                            -1.0
+                        } else {
+                            0.0
+                        }
+                    }
+                }
+                _ => 0.0,
+            };
+        }
+        side
+    }
+
+    /// Impacts and contacts of the backlash joints at a side of their play, solved
+    /// jointly (both joints may be at a wall at once):
+    ///
+    /// 1. approaching sides get the impulse of Newton's restitution law, from the 2x2
+    ///    linear complementarity problem on the Delassus matrix (an existing contact
+    ///    takes part with restitution 0 and may open);
+    /// 2. the set of closed contacts is the solution of the complementarity problem on
+    ///    accelerations (contact torques push, open sides do not close), restricted to
+    ///    the sides whose rebound returns within [`ACCUMULATION_TIME`]: a rebound of
+    ///    speed `v` against a closing relative acceleration `a` returns after `2 v / a`;
+    /// 3. the residual rebound of the closed contacts is removed (the end of the
+    ///    accumulated impact sequence) and the modes are set.
+    ///
+    /// Returns whether the state or the modes changed.
+    fn resolve_backlash(
+        &mut self,
+        c: &Consts,
+        tau: [f64; 2],
+        t: f64,
+        forced: Option<(usize, f64)>,
+    ) -> bool {
+        let side = self.active_sides(c, tau, forced);
+        let act = [side[0] != 0.0, side[1] != 0.0];
+        if !act[0] && !act[1] {
+            return false;
+        }
+        let (x_before, modes_before) = (self.x, self.modes);
+        for k in 0..2 {
+            if act[k] {
+                self.x[ID + k] = side[k] * c.j[k].half_h;
+            }
+        }
+        // 1. Impact.
+        let closing = |x: &[f64; 8], k: usize| side[k] * (x[IW + k] - x[IDQ + k]);
+        let u = [0, 1].map(|k| if act[k] { closing(&self.x, k) } else { 0.0 });
+        if (0..2).any(|k| act[k] && u[k] > 0.0) {
+            let w = delassus(c, self.x[IQ + 1], side);
+            let b = [0, 1].map(|k| c.j[k].eps * u[k].max(0.0));
+            let pi = lcp2(&w, [-(u[0] + b[0]), -(u[1] + b[1])], act);
+            self.apply_impulses(c, side, pi);
+            for k in 0..2 {
+                if act[k] && pi[k] > 0.0 {
+                    // Newton's law exactly (momentum holds to rounding).
+                    self.x[IW + k] = self.x[IDQ + k] - side[k] * b[k];
+                }
+                if act[k] && u[k] > 0.0 {
+                    self.impacts[k] = self.impacts[k].saturating_add(1);
+                    self.record(t, k, JointEventKind::Impact);
                 }
             }
-            JointMode::Rigid | JointMode::Flexible => {}
         }
-    }
-
-    /// Backlash joint `i` (free play) at its wall `s` (`qm - q = s h/2`): projects the
-    /// gap, applies an impact if the sides approach, then decides between free play and
-    /// contact. Returns whether the state or the mode changed.
-    fn handle_wall(&mut self, c: &Consts, i: usize, s: f64, tau: [f64; 2], t: f64) -> bool {
-        let jc = c.j[i];
-        let mut changed = false;
-        let target = s * jc.half_h;
-        if self.x[ID + i] != target {
-            self.x[ID + i] = target;
-            changed = true;
-        }
-        let approach = s * (self.x[IW + i] - self.x[IDQ + i]);
-        if approach > 0.0 {
-            self.apply_impulse(c, i, jc.eps, t);
-            self.impacts[i] = self.impacts[i].saturating_add(1);
-            self.record(t, i, JointEventKind::Impact);
-            changed = true;
-        }
-        // Rebound speed versus what the pushing torque restores.
-        let v_sep = -s * (self.x[IW + i] - self.x[IDQ + i]);
-        let saved = self.modes[i];
-        self.modes[i] = JointMode::Free;
-        let df = dynamics(c, &self.modes, &self.x, tau);
-        let a_push = s * (df.ddqm[i] - df.ddq[i]);
-        self.modes[i] = JointMode::contact(s);
-        let lam = s * dynamics(c, &self.modes, &self.x, tau).hold[i];
-        self.modes[i] = saved;
-        if lam > 0.0 && a_push > 0.0 && v_sep <= 0.5 * a_push * ACCUMULATION_TIME {
-            if self.x[IW + i] != self.x[IDQ + i] {
-                self.apply_impulse(c, i, 0.0, t);
+        // 2. Closed contacts. Active sides that are not candidates are open.
+        let mut base = self.modes;
+        for k in 0..2 {
+            if act[k] {
+                base[k] = JointMode::Free;
             }
-            self.x[IW + i] = self.x[IDQ + i];
-            self.modes[i] = JointMode::contact(s);
-            self.record(t, i, JointEventKind::ContactStart);
-            changed = true;
-        } else if a_push > 0.0 && v_sep > 0.0 {
-            // The bounce returns after 2 v / a: the next step must not jump over it.
-            self.set_cap(v_sep / a_push);
         }
-        changed
-    }
-
-    /// Impulse at backlash joint `i` reversing the relative velocity by `eps`.
-    fn apply_impulse(&mut self, c: &Consts, i: usize, eps: f64, t: f64) {
-        let j = 1 - i;
-        let m = c.mass(self.x[IQ + 1]);
-        let v_rel = self.x[IW + i] - self.x[IDQ + i];
-        let jm_i = c.j[i].jm;
-        let jm_j = c.j[j].jm;
-        let mut lock_j = self.modes[j].contact_side().is_some();
-        let (mut dqi, mut dqj) = (0.0, 0.0);
-        for _ in 0..2 {
-            let mut a = m;
-            if lock_j {
-                a[2 * j] += jm_j;
-            }
-            let det = a[0] * a[2] - a[1] * a[1];
-            let inv_ii = a[2 * j] / det;
-            let inv_ji = -a[1] / det;
-            let w = 1.0 / jm_i + inv_ii;
-            let p = (1.0 + eps) * v_rel / w;
-            dqi = inv_ii * p;
-            dqj = inv_ji * p;
-            if lock_j {
-                let sj = self.modes[j].contact_side().unwrap_or(1.0);
-                // The contact at j passes the impulse -jm_j dqj to its link; it cannot
-                // pull: then joint j separates and takes no part.
-                if sj * (-jm_j * dqj) < 0.0 {
-                    lock_j = false;
+        let mut cand = act;
+        let closed = loop {
+            let set = contact_set(c, &self.x, tau, base, cand, side);
+            let mut removed = false;
+            for k in 0..2 {
+                if !set[k] {
                     continue;
                 }
-            }
-            break;
-        }
-        self.x[IDQ + i] += dqi;
-        self.x[IDQ + j] += dqj;
-        // Motor: -p / jm_i; written as Newton's law exactly (momentum holds to rounding).
-        self.x[IW + i] = self.x[IDQ + i] - eps * v_rel;
-        if self.modes[j].contact_side().is_some() {
-            if lock_j {
-                self.x[IW + j] = self.x[IDQ + j];
-            } else {
-                self.modes[j] = JointMode::Free;
-                self.record(t, j, JointEventKind::ContactEnd);
-            }
-        }
-        // A friction joint hit by the impulse follows its new velocity.
-        let v = self.x[IDQ + j];
-        match self.modes[j] {
-            JointMode::Stuck if v != 0.0 => self.modes[j] = JointMode::sliding(v),
-            JointMode::SlidingPos | JointMode::SlidingNeg => {
-                if v == 0.0 {
-                    self.modes[j] = JointMode::Stuck;
-                } else {
-                    self.modes[j] = JointMode::sliding(v);
+                let rebound = -closing(&self.x, k);
+                if rebound > 0.0 {
+                    let mut m = base;
+                    for l in 0..2 {
+                        if cand[l] {
+                            m[l] = if set[l] && l != k {
+                                JointMode::contact(side[l])
+                            } else {
+                                JointMode::Free
+                            };
+                        }
+                    }
+                    let dy = dynamics(c, &m, &self.x, tau);
+                    let a = side[k] * (dy.ddqm[k] - dy.ddq[k]);
+                    if !(a > 0.0 && rebound <= 0.5 * a * ACCUMULATION_TIME) {
+                        cand[k] = false;
+                        removed = true;
+                    }
                 }
             }
-            _ => {}
+            if !removed {
+                break set;
+            }
+        };
+        // 3. End of the accumulated sequence: no relative velocity at closed contacts.
+        if (0..2).any(|k| closed[k] && closing(&self.x, k) != 0.0) {
+            let w = delassus(c, self.x[IQ + 1], side);
+            let u = [0, 1].map(|k| if closed[k] { closing(&self.x, k) } else { 0.0 });
+            let pi = solve_bilateral(&w, u, closed);
+            self.apply_impulses(c, side, pi);
+        }
+        for k in 0..2 {
+            if !act[k] {
+                continue;
+            }
+            if closed[k] {
+                self.x[IW + k] = self.x[IDQ + k];
+                if self.modes[k] != JointMode::contact(side[k]) {
+                    self.modes[k] = JointMode::contact(side[k]);
+                    self.record(t, k, JointEventKind::ContactStart);
+                }
+            } else if self.modes[k] != JointMode::Free {
+                self.modes[k] = JointMode::Free;
+                self.record(t, k, JointEventKind::ContactEnd);
+            }
+        }
+        // A rebound returns after 2 v / a: the next step must not jump over it.
+        if (0..2).any(|k| act[k] && !closed[k]) {
+            let dy = dynamics(c, &self.modes, &self.x, tau);
+            for k in 0..2 {
+                if act[k] && !closed[k] {
+                    let rebound = -closing(&self.x, k);
+                    let a = side[k] * (dy.ddqm[k] - dy.ddq[k]);
+                    if rebound > 0.0 && a > 0.0 {
+                        self.set_cap(rebound / a);
+                    }
+                }
+            }
+        }
+        self.x != x_before || self.modes != modes_before
+    }
+
+    /// Applies impulses `pi[k]` (along `side[k]`) at the backlash joints: the link gets
+    /// `M^-1 e_k side_k pi_k`, the motor `-side_k pi_k / J_k`.
+    fn apply_impulses(&mut self, c: &Consts, side: [f64; 2], pi: [f64; 2]) {
+        let inv = inverse(c.mass(self.x[IQ + 1]));
+        let f = [side[0] * pi[0], side[1] * pi[1]];
+        self.x[IDQ] += inv[0] * f[0] + inv[1] * f[1];
+        self.x[IDQ + 1] += inv[1] * f[0] + inv[2] * f[1];
+        for k in 0..2 {
+            if pi[k] != 0.0 {
+                self.x[IW + k] -= f[k] / c.j[k].jm;
+            }
+        }
+        // A friction joint hit by the impulse follows its new velocity (friction torque
+        // is bounded: it cannot hold against an impulse).
+        for k in 0..2 {
+            let v = self.x[IDQ + k];
+            match self.modes[k] {
+                JointMode::Stuck if v != 0.0 => self.modes[k] = JointMode::sliding(v),
+                JointMode::SlidingPos | JointMode::SlidingNeg => {
+                    self.modes[k] = if v == 0.0 {
+                        JointMode::Stuck
+                    } else {
+                        JointMode::sliding(v)
+                    };
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// Solution of the contact complementarity problem over the candidate sides: the
+/// set of closed contacts such that closed ones push (`side * lambda >= 0`) and open
+/// ones do not close (`side * (qm'' - q'') <= 0`); `base` holds the modes of the other
+/// joints (non-candidate sides open).
+fn contact_set(
+    c: &Consts,
+    x: &[f64; 8],
+    tau: [f64; 2],
+    base: [JointMode; 2],
+    cand: [bool; 2],
+    side: [f64; 2],
+) -> [bool; 2] {
+    const ORDER: [[bool; 2]; 4] = [[true, true], [true, false], [false, true], [false, false]];
+    for sub in ORDER {
+        if (sub[0] && !cand[0]) || (sub[1] && !cand[1]) {
+            continue;
+        }
+        let mut m = base;
+        for k in 0..2 {
+            if cand[k] {
+                m[k] = if sub[k] {
+                    JointMode::contact(side[k])
+                } else {
+                    JointMode::Free
+                };
+            }
+        }
+        let dy = dynamics(c, &m, x, tau);
+        let ok = (0..2).all(|k| {
+            !cand[k]
+                || if sub[k] {
+                    side[k] * dy.hold[k] >= 0.0
+                } else {
+                    side[k] * (dy.ddqm[k] - dy.ddq[k]) <= 0.0
+                }
+        });
+        if ok {
+            return sub;
+        }
+    }
+    [false; 2]
+}
+
+/// Inverse of the symmetric 2x2 matrix `[m11, m12, m22]`, same layout.
+#[inline]
+fn inverse(m: [f64; 3]) -> [f64; 3] {
+    let det = m[0] * m[2] - m[1] * m[1];
+    [m[2] / det, -m[1] / det, m[0] / det]
+}
+
+/// Delassus matrix of the backlash sides: `W_kl = delta_kl / J_k + s_k s_l (M^-1)_kl`,
+/// mapping impulses to changes of the closing velocities.
+fn delassus(c: &Consts, q2: f64, side: [f64; 2]) -> [[f64; 2]; 2] {
+    let inv = inverse(c.mass(q2));
+    let s = [
+        if side[0] == 0.0 { 1.0 } else { side[0] },
+        if side[1] == 0.0 { 1.0 } else { side[1] },
+    ];
+    [
+        [1.0 / c.j[0].jm + inv[0], s[0] * s[1] * inv[1]],
+        [s[0] * s[1] * inv[1], 1.0 / c.j[1].jm + inv[2]],
+    ]
+}
+
+/// The linear complementarity problem `y = W pi + q >= 0, pi >= 0, pi . y = 0` for a
+/// symmetric positive definite `W` over the active components (others get 0), by
+/// enumeration.
+fn lcp2(w: &[[f64; 2]; 2], q: [f64; 2], act: [bool; 2]) -> [f64; 2] {
+    let single = |k: usize| if q[k] < 0.0 { -q[k] / w[k][k] } else { 0.0 };
+    match act {
+        [false, false] => [0.0; 2],
+        [true, false] => [single(0), 0.0],
+        [false, true] => [0.0, single(1)],
+        [true, true] => {
+            let det = w[0][0] * w[1][1] - w[0][1] * w[1][0];
+            let both = [
+                (-q[0] * w[1][1] + q[1] * w[0][1]) / det,
+                (-q[1] * w[0][0] + q[0] * w[1][0]) / det,
+            ];
+            if both[0] >= 0.0 && both[1] >= 0.0 {
+                return both;
+            }
+            let p0 = single(0);
+            if w[1][0] * p0 + q[1] >= 0.0 {
+                return [p0, 0.0];
+            }
+            let p1 = single(1);
+            if w[0][1] * p1 + q[0] >= 0.0 {
+                return [0.0, p1];
+            }
+            [0.0; 2]
+        }
+    }
+}
+
+/// Impulses (any sign) that bring the closing velocities `u` of the `closed` sides to
+/// zero: `W pi = u` on those sides.
+fn solve_bilateral(w: &[[f64; 2]; 2], u: [f64; 2], closed: [bool; 2]) -> [f64; 2] {
+    match closed {
+        [false, false] => [0.0; 2],
+        [true, false] => [u[0] / w[0][0], 0.0],
+        [false, true] => [0.0, u[1] / w[1][1]],
+        [true, true] => {
+            let det = w[0][0] * w[1][1] - w[0][1] * w[1][0];
+            [
+                (u[0] * w[1][1] - u[1] * w[0][1]) / det,
+                (u[1] * w[0][0] - u[0] * w[1][0]) / det,
+            ]
         }
     }
 }
@@ -751,7 +983,7 @@ impl Robot {
         })
     }
 
-    /// Current time [s].
+    /// Current time (s).
     pub fn time(&self) -> f64 {
         self.t
     }
@@ -810,8 +1042,13 @@ impl Robot {
             match stop {
                 StopReason::Reached => return Ok(()),
                 StopReason::Event { index, .. } => {
-                    self.hy.handle_event(&c, index, tau, self.t);
-                    self.hy.settle(&c, tau, self.t);
+                    let changed = self.hy.handle_event(&c, index, tau, self.t);
+                    let settled = self.hy.settle(&c, tau, self.t);
+                    if !changed && !settled {
+                        // The exact state does not confirm the interpolant's event: a
+                        // much shorter step makes the interpolant accurate near the root.
+                        self.solver.limit_next_step(0.01 * self.solver.next_step());
+                    }
                     self.solver.invalidate();
                     if let Some(cap) = self.hy.cap.take() {
                         self.solver.limit_next_step(cap);
@@ -883,7 +1120,11 @@ fn energy(c: &Consts, hy: &Hybrid) -> f64 {
     for i in 0..2 {
         let jc = &c.j[i];
         if jc.model.has_separate_motor() {
-            let w = if hy.modes[i].separate() { x[IW + i] } else { dq[i] };
+            let w = if hy.modes[i].separate() {
+                x[IW + i]
+            } else {
+                dq[i]
+            };
             e += 0.5 * jc.jm * w * w;
         }
         if jc.model == JointModel::Flexible {

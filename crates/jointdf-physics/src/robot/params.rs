@@ -47,19 +47,19 @@ impl JointModel {
 pub struct JointParams {
     /// Phenomenon at this joint.
     pub model: JointModel,
-    /// Coulomb friction level `K` [N m] (friction), FMU `Kc1`, `Kc2`.
+    /// Coulomb friction level `K` (N m) (friction), FMU `Kc1`, `Kc2`.
     pub kc: f64,
-    /// Viscous friction `B` [N m s/rad] (friction), FMU `Bv1`, `Bv2`.
+    /// Viscous friction `B` (N m s/rad) (friction), FMU `Bv1`, `Bv2`.
     pub bv: f64,
-    /// Static friction level `Fs >= K` [N m] (friction), FMU `Fs1`, `Fs2`.
+    /// Static friction level `Fs >= K` (N m) (friction), FMU `Fs1`, `Fs2`.
     pub fs: f64,
-    /// Total free play `h` [rad] (backlash), FMU `h1`, `h2`.
+    /// Total free play `h` (rad) (backlash), FMU `h1`, `h2`.
     pub h: f64,
     /// Restitution coefficient `eps` in `[0, 1]` (backlash), FMU `eps1`, `eps2`.
     pub eps: f64,
-    /// Transmission stiffness `Km` [N m/rad] (flexible), FMU `Km1`, `Km2`.
+    /// Transmission stiffness `Km` (N m/rad) (flexible), FMU `Km1`, `Km2`.
     pub km: f64,
-    /// Motor damping `Bm` [N m s/rad] on the motor velocity (flexible), FMU `Bm1`, `Bm2`.
+    /// Motor damping `Bm` (N m s/rad) on the motor velocity (flexible), FMU `Bm1`, `Bm2`.
     pub bm: f64,
 }
 
@@ -86,7 +86,7 @@ pub struct SolverParams {
     pub rtol: f64,
     /// Absolute tolerance, `> 0`. FMU `atol`.
     pub atol: f64,
-    /// Largest internal step [s], `> 0`. FMU `h_max`.
+    /// Largest internal step (s), `> 0`. FMU `h_max`.
     pub h_max: f64,
     /// Internal steps (trial steps and located events) allowed per
     /// [`Robot::advance`](super::Robot::advance) call, `>= 1`. FMU `max_steps`.
@@ -108,32 +108,32 @@ impl Default for SolverParams {
 /// All parameters of the Robot2R model (MODEL.md sec. 1-2), on the joint side, SI units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobotParams {
-    /// Tip mass of link 1 [kg]. FMU `m1`.
+    /// Tip mass of link 1 (kg). FMU `m1`.
     pub m1: f64,
-    /// Tip mass of link 2 [kg]. FMU `m2`.
+    /// Tip mass of link 2 (kg). FMU `m2`.
     pub m2: f64,
-    /// Length of link 1 [m]. FMU `r1`.
+    /// Length of link 1 (m). FMU `r1`.
     pub r1: f64,
-    /// Length of link 2 [m]. FMU `r2`.
+    /// Length of link 2 (m). FMU `r2`.
     pub r2: f64,
-    /// Motor inertia of joint 1 [kg m^2]. FMU `J1m`.
+    /// Motor inertia of joint 1 (kg m^2). FMU `J1m`.
     pub j1m: f64,
-    /// Motor inertia of joint 2 [kg m^2]. FMU `J2m`.
+    /// Motor inertia of joint 2 (kg m^2). FMU `J2m`.
     pub j2m: f64,
-    /// Gear inertia of joint 1 [kg m^2]. FMU `J1g`.
+    /// Gear inertia of joint 1 (kg m^2). FMU `J1g`.
     pub j1g: f64,
-    /// Gear inertia of joint 2 [kg m^2]. FMU `J2g`.
+    /// Gear inertia of joint 2 (kg m^2). FMU `J2g`.
     pub j2g: f64,
-    /// Gravity [m/s^2] (0: horizontal plane). FMU `g`.
+    /// Gravity (m/s^2) (0: horizontal plane). FMU `g`.
     pub g: f64,
     /// Joint 1 and joint 2.
     pub joints: [JointParams; 2],
     /// The describing function's decoupled plant: no `c`, no `g`, constant diagonal
     /// inertia. FMU `decoupled`.
     pub decoupled: bool,
-    /// Initial link angles [rad]. FMU `q1_0`, `q2_0`.
+    /// Initial link angles (rad). FMU `q1_0`, `q2_0`.
     pub q0: [f64; 2],
-    /// Initial link velocities [rad/s]. FMU `dq1_0`, `dq2_0`.
+    /// Initial link velocities (rad/s). FMU `dq1_0`, `dq2_0`.
     pub dq0: [f64; 2],
     /// Internal solver settings.
     pub solver: SolverParams,
@@ -275,12 +275,18 @@ impl RobotParams {
         let s = &self.solver;
         finite("rtol", s.rtol)?;
         if !(s.rtol > 0.0 && s.rtol < 0.1) {
-            return Err(err("rtol", format!("rtol = {} is outside (0, 0.1)", s.rtol)));
+            return Err(err(
+                "rtol",
+                format!("rtol = {} is outside (0, 0.1)", s.rtol),
+            ));
         }
         positive("atol", s.atol)?;
         positive("h_max", s.h_max)?;
         if s.max_steps < 1 {
-            return Err(err("max_steps", format!("max_steps = {} must be >= 1", s.max_steps)));
+            return Err(err(
+                "max_steps",
+                format!("max_steps = {} must be >= 1", s.max_steps),
+            ));
         }
         Ok(())
     }
