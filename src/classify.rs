@@ -173,10 +173,19 @@ pub fn classify(e: &[f64], dt: f64, s: &Settings) -> Behaviour {
     } else {
         (0.0, a2, f64::INFINITY)
     };
-    if a2 > a1 * (1.0 + s.growth) && a2 > s.rest_tolerance * 10.0 {
+    let oscillating = ups.len() >= 3;
+    if oscillating && a2 > a1 * (1.0 + s.growth) && a2 > s.rest_tolerance * 10.0 {
         return diverging(amplitude, frequency);
     }
-    if a2 < a1 * (1.0 - s.growth) || ups.len() < 3 {
+    // Without oscillation, only a runaway of |e| itself diverges (a joint that creeps
+    // after a breakaway does not).
+    let peak = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if !oscillating
+        && peak(&win[half..]) > peak(&win[..half]) * (1.0 + s.growth) + s.rest_tolerance * 10.0
+    {
+        return diverging(amplitude, frequency);
+    }
+    if a2 < a1 * (1.0 - s.growth) || !oscillating {
         // Decaying (or a monotone creep): it comes to rest.
         return Behaviour {
             class: Class::Converged,
@@ -235,6 +244,22 @@ mod tests {
         let b = classify(&e, dt, &Settings::default());
         assert_eq!(b.class, Class::Converged);
         assert!((b.offset - 0.15).abs() < 1e-12);
+        // Stuck, then a breakaway and a slow creep towards 0: not a divergence.
+        let e = sample(
+            |t| {
+                if t < 7.0 {
+                    -0.0157
+                } else {
+                    -0.0157 * (-(t - 7.0) / 5.0).exp()
+                }
+            },
+            16.0,
+            dt,
+        );
+        assert_eq!(
+            classify(&e, dt, &Settings::default()).class,
+            Class::Converged
+        );
     }
 
     #[test]

@@ -1,0 +1,487 @@
+//! The claims of the paper decided from the cases, and `report.md`.
+
+use std::fmt::Write as _;
+
+use jointdf::classify::Class;
+use serde::Serialize;
+
+use super::figures::{Figures, GainMap};
+use super::{CaseResult, Controller, Plant, Results};
+
+/// A claim of the paper (MODEL.md sec. 5) and the project's verdict.
+#[derive(Clone, Debug, Serialize)]
+pub struct Claim {
+    pub number: usize,
+    pub claim: &'static str,
+    /// "confirmed", "refuted", "partly confirmed" or "undecided".
+    pub verdict: &'static str,
+    pub evidence: String,
+    /// Ids of the cases that decide it.
+    pub cases: Vec<String>,
+}
+
+fn stable_lc(c: &CaseResult) -> bool {
+    c.prediction.iter().any(|p| p.stable)
+}
+
+fn sim(c: &CaseResult) -> Class {
+    c.simulation.class
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[v.len() / 2])
+}
+
+fn is_vsc(c: &CaseResult) -> bool {
+    matches!(c.controller, Controller::Vsc { .. })
+}
+
+fn order(c: &CaseResult) -> i32 {
+    match c.controller {
+        Controller::Vsc { order, .. } => order,
+        Controller::Pid { .. } => 0,
+    }
+}
+
+fn ids<'a>(cs: impl IntoIterator<Item = &'a CaseResult>) -> Vec<String> {
+    cs.into_iter().map(|c| c.id.clone()).collect()
+}
+
+fn claim1(cases: &[CaseResult]) -> Claim {
+    let fr: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| matches!(c.plant, Plant::Friction { fs } if fs <= 5.0) && is_vsc(c))
+        .collect();
+    let no_lc = fr.iter().filter(|c| !stable_lc(c)).count();
+    let conv = fr.iter().filter(|c| sim(c) == Class::Converged).count();
+    let verdict = if fr.is_empty() {
+        "undecided"
+    } else if no_lc == fr.len() && conv == fr.len() {
+        "confirmed"
+    } else if no_lc == fr.len() || conv == fr.len() {
+        "partly confirmed"
+    } else {
+        "refuted"
+    };
+    let offsets: Vec<String> = fr
+        .iter()
+        .filter(|c| sim(c) == Class::Converged)
+        .map(|c| format!("{:.3}", c.simulation.offset))
+        .collect();
+    Claim {
+        number: 1,
+        claim: "Friction + VSC: the DFs do not intersect, no limit cycle; the simulation converges.",
+        verdict,
+        evidence: format!(
+            "{no_lc}/{} friction+VSC cases have no stable predicted limit cycle; {conv}/{} simulations converge \
+             (static offsets {} rad: friction stops the joint where K|sigma| <= Fs).",
+            fr.len(),
+            fr.len(),
+            offsets.join(", ")
+        ),
+        cases: ids(fr),
+    }
+}
+
+fn claim2(cases: &[CaseResult]) -> Claim {
+    let pid: Vec<&CaseResult> = cases.iter().filter(|c| c.group == "friction_pid").collect();
+    let mut lines = Vec::new();
+    let mut always = true;
+    for c in &pid {
+        let Controller::Pid { kp, ki, kd, .. } = c.controller else {
+            continue;
+        };
+        let Plant::Friction { fs } = c.plant else {
+            continue;
+        };
+        let j = if c.joint == 2 { 9.0 } else { 15.75 };
+        let unstable = ki * j > (kd + 0.5) * kp;
+        let any = !c.prediction.is_empty();
+        always &= any;
+        lines.push(format!(
+            "{} (Kp {kp}, Ki {ki}, Kd {kd}, Fs {fs}; linear loop {}): {} intersection(s){}, simulation {}",
+            c.id,
+            if unstable { "unstable" } else { "stable" },
+            c.prediction.len(),
+            if stable_lc(c) { ", a stable one" } else { "" },
+            sim(c).as_str()
+        ));
+    }
+    Claim {
+        number: 2,
+        claim: "Friction + PID: the curves always intersect (limit cycle).",
+        verdict: if pid.is_empty() {
+            "undecided"
+        } else if always {
+            "confirmed"
+        } else {
+            "refuted"
+        },
+        evidence: format!(
+            "Not for every tuning: {}. For pure Coulomb friction an intersection of the imposed-motion DF exists \
+             exactly when Ki J > (Kd + B) Kp (tested in jointdf-df).",
+            lines.join("; ")
+        ),
+        cases: ids(pid),
+    }
+}
+
+fn claim3(cases: &[CaseResult]) -> Claim {
+    let bl: Vec<&CaseResult> = cases.iter().filter(|c| c.group == "backlash_eps").collect();
+    let mut rows = Vec::new();
+    for ord in [1, 2] {
+        let mut pts: Vec<&&CaseResult> = bl.iter().filter(|c| order(c) == ord).collect();
+        pts.sort_by(|a, b| eps(a).total_cmp(&eps(b)));
+        let sims: Vec<String> = pts
+            .iter()
+            .map(|c| {
+                format!(
+                    "eps {}: sim {}, DF {}",
+                    eps(c),
+                    sim(c).as_str(),
+                    if stable_lc(c) { "LC" } else { "none" }
+                )
+            })
+            .collect();
+        rows.push(format!(
+            "{}: {}",
+            if ord == 1 { "FOM" } else { "SOM" },
+            sims.join("; ")
+        ));
+    }
+    let lc_at = |pred: &dyn Fn(f64) -> bool| {
+        bl.iter()
+            .filter(|c| pred(eps(c)))
+            .any(|c| sim(c) == Class::LimitCycle)
+    };
+    let high = lc_at(&|e| e >= 0.95);
+    let low = lc_at(&|e| e <= 0.2);
+    let verdict = if bl.is_empty() {
+        "undecided"
+    } else if high && !low {
+        "confirmed"
+    } else if !high && low {
+        "refuted"
+    } else if high && low {
+        "partly confirmed"
+    } else {
+        "refuted"
+    };
+    Claim {
+        number: 3,
+        claim: "Backlash + VSC: limit cycle when eps -> 1, disappearing when eps -> 0.",
+        verdict,
+        evidence: format!(
+            "Simulated limit cycles at eps >= 0.95: {high}; at eps <= 0.2: {low}. {}",
+            rows.join(". ")
+        ),
+        cases: ids(bl),
+    }
+}
+
+fn eps(c: &CaseResult) -> f64 {
+    match c.plant {
+        Plant::Backlash { eps } => eps,
+        _ => f64::NAN,
+    }
+}
+
+fn claim4(cases: &[CaseResult], maps: &[GainMap]) -> Claim {
+    let fl: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.plant == Plant::Flexible && is_vsc(c) && c.decoupled && c.joint == 2)
+        .collect();
+    let describe = |ord: i32| {
+        fl.iter()
+            .find(|c| order(c) == ord)
+            .map(|c| {
+                format!(
+                    "{}: DF {}, simulation {}",
+                    if ord == 1 { "FOM" } else { "SOM" },
+                    if stable_lc(c) {
+                        "limit cycle"
+                    } else {
+                        "no limit cycle"
+                    },
+                    sim(c).as_str()
+                )
+            })
+            .unwrap_or_default()
+    };
+    let fom_unstable = fl
+        .iter()
+        .filter(|c| order(c) == 1)
+        .all(|c| sim(c) != Class::Converged);
+    let som_stable = fl
+        .iter()
+        .filter(|c| order(c) == 2)
+        .all(|c| sim(c) == Class::Converged);
+    let map_text: Vec<String> = maps
+        .iter()
+        .map(|m| {
+            let n = m.cells.len();
+            let agree = m
+                .cells
+                .iter()
+                .filter(|c| c.predicted == c.simulated.as_str())
+                .count();
+            let conv = m
+                .cells
+                .iter()
+                .filter(|c| c.simulated == Class::Converged)
+                .count();
+            format!(
+                "{}: DF and simulation agree in {agree}/{n} cells; {conv}/{n} simulations converge",
+                m.title
+            )
+        })
+        .collect();
+    Claim {
+        number: 4,
+        claim: "Flexibility: FOM-VSC unstable, SOM-VSC stable with a similar dominant pole.",
+        verdict: if fl.is_empty() {
+            "undecided"
+        } else if fom_unstable && som_stable {
+            "confirmed"
+        } else if fom_unstable || som_stable {
+            "partly confirmed"
+        } else {
+            "refuted"
+        },
+        evidence: format!(
+            "At the Fig. 5 gains: {}; {}. Over the gains: {}.",
+            describe(1),
+            describe(2),
+            map_text.join("; ")
+        ),
+        cases: ids(fl),
+    }
+}
+
+fn claim5(cases: &[CaseResult]) -> Claim {
+    let matched: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.agreement.frequency_error.is_some())
+        .collect();
+    let fe = median(
+        matched
+            .iter()
+            .filter_map(|c| c.agreement.frequency_error.map(f64::abs))
+            .collect(),
+    );
+    let ae = median(
+        matched
+            .iter()
+            .filter_map(|c| c.agreement.amplitude_error.map(f64::abs))
+            .collect(),
+    );
+    let verdict = match (fe, ae) {
+        (Some(f), Some(a)) if f <= 0.1 && a > f => "confirmed",
+        (Some(f), Some(_)) if f <= 0.1 => "partly confirmed",
+        (Some(_), Some(_)) => "refuted",
+        _ => "undecided",
+    };
+    Claim {
+        number: 5,
+        claim: "DF frequency predictions agree well with simulation, amplitudes less so.",
+        verdict,
+        evidence: match (fe, ae) {
+            (Some(f), Some(a)) => format!(
+                "Over the {} simulated limit cycles matched by a stable prediction: median frequency error {:.1} %, \
+                 median amplitude error {:.1} %.",
+                matched.len(),
+                100.0 * f,
+                100.0 * a
+            ),
+            _ => "No simulated limit cycle was matched by a stable prediction.".into(),
+        },
+        cases: ids(matched),
+    }
+}
+
+/// The claims table, filled from the cases.
+pub fn claims(cases: &[CaseResult], maps: &[GainMap]) -> Vec<Claim> {
+    vec![
+        claim1(cases),
+        claim2(cases),
+        claim3(cases),
+        claim4(cases, maps),
+        claim5(cases),
+    ]
+}
+
+fn pct(x: Option<f64>) -> String {
+    x.map_or("".into(), |v| format!("{:+.1} %", 100.0 * v))
+}
+
+fn g(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if x.abs() >= 1e-3 && x.abs() < 1e4 {
+        format!("{x:.4}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// `report.md`.
+pub fn markdown(r: &Results, figs: &Figures) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# jointdf study: limit cycles of a 2R robot with nonlinear joints\n"
+    );
+    let _ = writeln!(
+        s,
+        "Every case below was **predicted** with the describing-function (DF) method (decoupled joint, \
+         harmonic balance N_c(a, w) = -1/N_p(a, w), Loeb stability) and **co-simulated** with the real FMUs \
+         (Robot2R + one controller FMU per joint, Gauss-Seidel, 1 ms communication steps, algebraic loops \
+         resolved). The joint under test starts {} rad from its reference 0; the other joint is rigid and \
+         regulated at 0. Simulated classes come from the last half of each run.{}\n",
+        super::Q0,
+        if r.quick {
+            " **Quick mode**: fewer cases, shorter runs, coarse grids."
+        } else {
+            ""
+        }
+    );
+    let n = r.cases.len();
+    let agree = r.cases.iter().filter(|c| c.agreement.class_agrees).count();
+    let _ = writeln!(
+        s,
+        "{n} cases, {agree} where the predicted class matches the simulated one; study time {:.1} s.\n",
+        r.seconds
+    );
+    let _ = writeln!(s, "## The paper's claims\n");
+    let _ = writeln!(s, "| # | claim | verdict | evidence |\n|---|---|---|---|");
+    for c in &r.claims {
+        let _ = writeln!(
+            s,
+            "| {} | {} | **{}** | {} |",
+            c.number,
+            c.claim,
+            c.verdict,
+            c.evidence.replace('|', "/")
+        );
+    }
+    let _ = writeln!(s);
+    for (title, path) in &figs.overview {
+        let _ = writeln!(s, "### {title}\n\n![{title}]({path})\n");
+    }
+    let _ = writeln!(s, "## Where the DF is right, and where it fails\n");
+    let outside: Vec<&CaseResult> = r
+        .cases
+        .iter()
+        .filter(|c| c.agreement.frequency_error.is_some_and(|e| e.abs() > 0.1))
+        .collect();
+    let matched = r
+        .cases
+        .iter()
+        .filter(|c| c.agreement.frequency_error.is_some())
+        .count();
+    let _ = writeln!(
+        s,
+        "{matched} simulated limit cycles are matched by a stable prediction; {} of them have a frequency \
+         error above 10 %:\n",
+        outside.len()
+    );
+    for c in &outside {
+        let _ = writeln!(
+            s,
+            "- `{}`: frequency error {}; {}",
+            c.id,
+            pct(c.agreement.frequency_error),
+            c.agreement.note.clone().unwrap_or_default()
+        );
+    }
+    let mism: Vec<&CaseResult> = r
+        .cases
+        .iter()
+        .filter(|c| !c.agreement.class_agrees)
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nCases whose simulated class differs from the predicted one ({}):\n",
+        mism.len()
+    );
+    for c in &mism {
+        let _ = writeln!(
+            s,
+            "- `{}`: predicted {}, simulated {}{}",
+            c.id,
+            c.agreement.predicted_class,
+            c.simulation.class.as_str(),
+            c.prediction_error
+                .as_ref()
+                .map_or(String::new(), |e| format!(" (prediction failed: {e})"))
+        );
+    }
+    let _ = writeln!(s, "\n## All cases\n");
+    let _ = writeln!(
+        s,
+        "| case | predicted limit cycles (a [rad], w [rad/s], stable) | simulated | a_sim [rad] | w_sim [rad/s] | offset [rad] | w error | a error |\n|---|---|---|---|---|---|---|---|"
+    );
+    for c in &r.cases {
+        let preds: Vec<String> = c
+            .prediction
+            .iter()
+            .map(|p| {
+                format!(
+                    "{} / {} / {}",
+                    g(p.amplitude),
+                    g(p.frequency),
+                    if p.stable { "stable" } else { "unstable" }
+                )
+            })
+            .collect();
+        let sm = &c.simulation;
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {} | {} | {} | {} | {} | {} |",
+            c.id,
+            if preds.is_empty() {
+                "none".into()
+            } else {
+                preds.join("; ")
+            },
+            sm.class.as_str(),
+            if sm.class == Class::LimitCycle {
+                g(sm.amplitude)
+            } else {
+                String::new()
+            },
+            if sm.class == Class::LimitCycle {
+                g(sm.frequency)
+            } else {
+                String::new()
+            },
+            if sm.class == Class::Converged {
+                g(sm.offset)
+            } else {
+                String::new()
+            },
+            pct(c.agreement.frequency_error),
+            pct(c.agreement.amplitude_error)
+        );
+    }
+    let _ = writeln!(s);
+    for (title, path) in &figs.details {
+        let _ = writeln!(s, "### {title}\n\n![{title}]({path})\n");
+    }
+    let _ = writeln!(
+        s,
+        "## Method\n\n- Plant DFs: rigid and flexible in closed form; friction and backlash from the periodic \
+         steady state of the same physics code as the Robot2R FMU under a sinusoidal torque (long-window \
+         average where the backlash response is not periodic).\n- Controller DFs: closed forms of MODEL.md \
+         sec. 4 (the paper's printed 6b/7b are wrong), checked against numerical harmonic analysis.\n\
+         - Classification of a simulation: converged (motion at rest, the static offset reported), limit \
+         cycle (sustained and periodic: the fundamental's amplitude and the frequency from mean-level \
+         crossings), diverging, irregular (sustained, not periodic).\n- `results.json` holds every number of \
+         this report."
+    );
+    s
+}

@@ -1,0 +1,119 @@
+//! `jointdf study --quick` end to end (the real FMUs must be built: the test script runs
+//! `cargo run --release -p fmu-build` first): what the physics guarantees, and the keys
+//! of INTERFACE.md's results.json.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn fmu_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu")
+}
+
+#[test]
+fn quick_study_reproduces_what_the_physics_guarantees() {
+    assert!(
+        fmu_dir().join("Robot2R.fmu").exists(),
+        "build the FMUs first with `cargo run --release -p fmu-build`"
+    );
+    let out = std::env::temp_dir().join(format!("jointdf-study-quick-{}", std::process::id()));
+    let status = Command::new(env!("CARGO_BIN_EXE_jointdf"))
+        .args(["study", "--quick", "--out"])
+        .arg(&out)
+        .arg("--fmu-dir")
+        .arg(fmu_dir())
+        .status()
+        .expect("run jointdf");
+    assert!(status.success());
+    let text = std::fs::read_to_string(out.join("results.json")).expect("results.json");
+    let r: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    let cases = r["cases"].as_array().expect("cases");
+    assert!(cases.len() >= 10, "{} cases", cases.len());
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    for c in cases {
+        let id = c["id"].as_str().expect("id");
+        // INTERFACE.md keys.
+        for key in [
+            "id",
+            "joint",
+            "plant",
+            "controller",
+            "parameters",
+            "prediction",
+            "simulation",
+        ] {
+            assert!(!c[key].is_null(), "{id}: no {key}");
+        }
+        for p in c["prediction"].as_array().expect("prediction list") {
+            for key in ["amplitude", "frequency", "stable"] {
+                assert!(!p[key].is_null(), "{id}: prediction without {key}");
+            }
+        }
+        let sim = &c["simulation"];
+        for key in ["class", "amplitude", "frequency", "offset"] {
+            assert!(!sim[key].is_null(), "{id}: simulation without {key}");
+        }
+        // Every case has a prediction (computed without error) and a classified simulation.
+        assert!(
+            c["prediction_error"].is_null(),
+            "{id}: prediction failed: {}",
+            c["prediction_error"]
+        );
+        let class = sim["class"].as_str().unwrap();
+        assert!(
+            ["converged", "limit_cycle", "diverging", "irregular"].contains(&class),
+            "{id}: {class}"
+        );
+        assert!(report.contains(id), "{id} missing from report.md");
+        // What the physics guarantees: a rigid joint under a VSC, and a friction joint
+        // under a VSC, converge, and the DF predicts no stable limit cycle.
+        let plant = c["plant"].as_str().unwrap();
+        let controller = c["controller"].as_str().unwrap();
+        if (plant == "rigid" || plant == "friction") && controller.ends_with("VSC") {
+            assert_eq!(class, "converged", "{id}");
+            let stable = c["prediction"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|p| p["stable"] == true);
+            assert!(!stable, "{id}: a stable limit cycle predicted");
+            if plant == "friction" {
+                // Friction stops the joint where K |sigma| <= Fs: |e| <= Fs / (K c) = 0.2 rad (FOM).
+                let offset = sim["offset"].as_f64().unwrap();
+                assert!(offset.abs() <= 0.2 + 1e-9, "{id}: offset {offset}");
+            }
+        }
+    }
+    // The claims table is filled from the cases.
+    let claims = r["claims"].as_array().expect("claims");
+    assert_eq!(claims.len(), 5);
+    for cl in claims {
+        let cited = cl["cases"].as_array().unwrap();
+        assert!(
+            !cited.is_empty() || cl["verdict"] == "undecided",
+            "claim {} cites no case",
+            cl["number"]
+        );
+        for id in cited {
+            assert!(
+                cases.iter().any(|c| &c["id"] == id),
+                "claim {} cites unknown case {id}",
+                cl["number"]
+            );
+        }
+        assert!(report.contains(cl["verdict"].as_str().unwrap()));
+    }
+    assert_eq!(
+        claims[0]["verdict"], "confirmed",
+        "claim 1: friction + VSC converges"
+    );
+    for fig in [
+        "fig3-backlash.svg",
+        "fig5-som-vsc.svg",
+        "predicted-vs-simulated-frequency.svg",
+    ] {
+        let svg = std::fs::read_to_string(out.join(fig)).unwrap_or_default();
+        assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"), "{fig}");
+        assert!(report.contains(fig), "{fig} not embedded in report.md");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
