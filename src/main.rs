@@ -1,42 +1,88 @@
-//! The `jointdf` command line. The subcommands of INTERFACE.md are reserved; those not yet
-//! built say so and exit with status 2 instead of pretending.
+//! The `jointdf` command line (clap). Each subcommand is one function in its own module,
+//! `run(Args) -> Result<(), Failure>`: `simulate` (src/simulate_cli.rs), `study`
+//! (src/study.rs), `df` (src/df_cli.rs), `predict` (src/predict_cli.rs). A subcommand
+//! that is not built yet says so and exits with status 2.
+//!
+//! Exit status: 0 success, 1 a failed run (an FMU error, a missing FMU, a file that
+//! cannot be written), 2 a usage error (bad arguments, a malformed scenario, a command
+//! not implemented yet). Every error is one line on stderr.
+#![forbid(unsafe_code)]
 
 use std::process::ExitCode;
 
-const USAGE: &str = "\
-jointdf: limit cycles of robots with nonlinear joints, FMI 2.0 FMUs and describing functions
+use clap::{Parser, Subcommand};
 
-usage: jointdf <command> [options]
+mod df_cli;
+mod predict_cli;
+mod simulate_cli;
+mod study;
 
-commands:
-  study      the whole paper reproduced (report.md, results.json, figures)
-  simulate   one closed-loop co-simulation of the FMUs from a scenario file
-  df         describing functions of a controller or a plant
-  predict    limit-cycle predictions for one plant/controller pair
+/// Limit cycles of robots with nonlinear joints: FMI 2.0 FMUs, co-simulation and
+/// describing functions. The FMUs are built by: cargo run --release -p fmu-build
+#[derive(Parser)]
+#[command(name = "jointdf", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
 
-The FMUs themselves are built by: cargo run --release -p fmu-build";
+#[derive(Subcommand)]
+enum Command {
+    /// The whole paper reproduced: DIR/report.md, DIR/results.json and the figures
+    Study(study::Args),
+    /// One closed-loop co-simulation of the FMUs from a scenario file
+    Simulate(simulate_cli::Args),
+    /// Describing functions of a controller or a plant
+    Df(df_cli::Args),
+    /// Limit-cycle predictions for one plant/controller pair
+    Predict(predict_cli::Args),
+}
+
+/// A failed command: its one-line message and exit status.
+pub struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    /// A failed run (exit status 1).
+    pub fn run(message: impl std::fmt::Display) -> Self {
+        Failure {
+            code: 1,
+            message: message.to_string(),
+        }
+    }
+
+    /// A usage error (exit status 2).
+    pub fn usage(message: impl std::fmt::Display) -> Self {
+        Failure {
+            code: 2,
+            message: message.to_string(),
+        }
+    }
+
+    /// A subcommand that is not built yet (exit status 2).
+    pub fn not_implemented(command: &str) -> Self {
+        Failure::usage(format!(
+            "not implemented yet in this version (built so far: the FMUs, and \
+             `jointdf simulate`); see `jointdf {command} --help`"
+        ))
+    }
+}
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        None | Some("-h" | "--help" | "help") => {
-            println!("{USAGE}");
-            ExitCode::SUCCESS
-        }
-        Some("-V" | "--version") => {
-            println!("jointdf {}", env!("CARGO_PKG_VERSION"));
-            ExitCode::SUCCESS
-        }
-        Some(cmd @ ("study" | "simulate" | "df" | "predict")) => {
-            eprintln!(
-                "jointdf {cmd}: not implemented yet in this version (only the FMUs are: \
-                 cargo run --release -p fmu-build writes target/fmu/VSC.fmu and PID.fmu)"
-            );
-            ExitCode::from(2)
-        }
-        Some(other) => {
-            eprintln!("jointdf: unknown command \"{other}\"\n\n{USAGE}");
-            ExitCode::from(2)
+    let cli = Cli::parse();
+    let (name, result) = match cli.command {
+        Command::Study(args) => ("study", study::run(args)),
+        Command::Simulate(args) => ("simulate", simulate_cli::run(args)),
+        Command::Df(args) => ("df", df_cli::run(args)),
+        Command::Predict(args) => ("predict", predict_cli::run(args)),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("jointdf {name}: {}", f.message);
+            ExitCode::from(f.code)
         }
     }
 }

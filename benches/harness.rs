@@ -1,0 +1,308 @@
+//! Benchmark of the co-simulation harness: `cargo bench -p jointdf --bench harness`.
+//!
+//! The scenario: the coupled arm with rigid joints, a first-order VSC on each joint
+//! (robot + two controllers, no algebraic loop), 10 s at 1 ms (10 000 communication
+//! steps), Gauss-Seidel. Measured, best of several runs, per communication step:
+//!
+//! - **harness**: `jointdf::harness::run_with` (FMUs already loaded), the stepping loop,
+//!   with `loop = "none"` (the first-order VSC does not use the acceleration, but its
+//!   ModelStructure declares `tau` dependent on `ddq`, so `loop = "resolve"` spends one
+//!   extra evaluation of the loop per step: measured too, as FMU calls it adds);
+//! - **inside doStep**: the time spent in the three FMUs' `fmi2DoStep` (profiled run);
+//! - **minimal master**: the same FMI calls in the same order, hand-written against the
+//!   `fmi` crate with nothing else (no recording, no loop detection, no generality): the
+//!   floor that any master calling these FMUs through the FMI C API pays;
+//! - **overhead**: harness minus minimal master, i.e. what the harness itself adds
+//!   (recording the trajectory, its bookkeeping); also harness minus inside-doStep, an
+//!   upper bound that counts the FMUs' own get/set work as overhead too;
+//! - **fmpy**: the same loop in Python driving the same FMUs with fmpy's FMU2Slave
+//!   (benches/harness_fmpy.py, run with .venv/bin/python, else python3), and the ratio.
+//!
+//! Targets (issue 4): overhead < 1 us per step; >= 50x faster than fmpy end to end.
+//! The FMUs must be built first: cargo run --release -p fmu-build.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common};
+use fmi::traits::{FmiImport, FmiInstance};
+use jointdf::harness::{self, Fmus, Joint, LoopMode, Reference, RunOptions, Scenario, Value};
+
+const STOP: f64 = 10.0;
+const STEP: f64 = 1e-3;
+const REPEAT: usize = 7;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn fmu_dir() -> PathBuf {
+    match (
+        std::env::var_os("JOINTDF_FMU_DIR"),
+        std::env::var_os("CARGO_TARGET_DIR"),
+    ) {
+        (Some(dir), _) => PathBuf::from(dir),
+        (None, Some(target)) => repo().join(target).join("fmu"),
+        (None, None) => repo().join("target/fmu"),
+    }
+}
+
+fn scenario() -> Scenario {
+    let mut s = Scenario {
+        stop_time: STOP,
+        step: STEP,
+        // the same FMI calls as the minimal master; `resolve` is measured on its own
+        algebraic_loop: LoopMode::None,
+        joints: [
+            Joint::vsc(1).reference(Reference::Constant { value: 0.2 }),
+            Joint::vsc(1).reference(Reference::Constant { value: -0.3 }),
+        ],
+        ..Scenario::default()
+    };
+    s.robot.insert("model1".into(), Value::Integer(0));
+    s.robot.insert("model2".into(), Value::Integer(0));
+    s
+}
+
+fn per_step(d: Duration, steps: usize) -> f64 {
+    d.as_secs_f64() / steps as f64 * 1e6
+}
+
+/// The same FMI calls as the harness's Gauss-Seidel step, and nothing else.
+fn minimal_master(dir: &Path) -> (Duration, Duration, [f64; 2]) {
+    let t_all = Instant::now();
+    let load = |name: &str| -> Fmi2Import {
+        fmi::import::from_path(dir.join(format!("{name}.fmu"))).expect("import")
+    };
+    let (ri, vi) = (load("Robot2R"), load("VSC"));
+    let vr = |imp: &Fmi2Import, n: &str| {
+        imp.model_description()
+            .model_variable_by_name(n)
+            .unwrap()
+            .value_reference
+    };
+    let mut robot = ri.instantiate_cs("robot", false, false).unwrap();
+    robot
+        .set_integer(&[vr(&ri, "model1"), vr(&ri, "model2")], &[0, 0])
+        .unwrap();
+    let mut ctrl = [
+        vi.instantiate_cs("c1", false, false).unwrap(),
+        vi.instantiate_cs("c2", false, false).unwrap(),
+    ];
+    FmiInstance::enter_initialization_mode(&mut robot, None, 0.0, None).unwrap();
+    FmiInstance::exit_initialization_mode(&mut robot).unwrap();
+    for c in ctrl.iter_mut() {
+        c.set_integer(&[vr(&vi, "order")], &[1]).unwrap();
+        FmiInstance::enter_initialization_mode(c, None, 0.0, None).unwrap();
+        FmiInstance::exit_initialization_mode(c).unwrap();
+    }
+    let measured: Vec<u32> = ["q1", "q2", "dq1", "dq2", "ddq1", "ddq2"]
+        .iter()
+        .map(|n| vr(&ri, n))
+        .collect();
+    let after: Vec<u32> = ["ddq1", "ddq2", "qm1", "qm2", "dqm1", "dqm2", "energy"]
+        .iter()
+        .map(|n| vr(&ri, n))
+        .collect();
+    let taus = [vr(&ri, "tau1"), vr(&ri, "tau2")];
+    let impacts = [vr(&ri, "impacts1"), vr(&ri, "impacts2")];
+    let inputs: Vec<u32> = ["q_ref", "dq_ref", "ddq_ref", "q", "dq", "ddq"]
+        .iter()
+        .map(|n| vr(&vi, n))
+        .collect();
+    let outputs = [vr(&vi, "tau"), vr(&vi, "sigma")];
+    let refs = [0.2, -0.3];
+    let n = (STOP / STEP).round() as usize;
+    let mut y = [0.0; 6];
+    let mut a = [0.0; 7];
+    let mut imp = [0; 2];
+    let mut o = [0.0; 2];
+    let mut tau = [0.0; 2];
+    let t_loop = Instant::now();
+    for k in 0..=n {
+        let t = k as f64 * STEP;
+        robot.get_real(&measured, &mut y).unwrap();
+        for j in 0..2 {
+            ctrl[j]
+                .set_real(&inputs, &[refs[j], 0.0, 0.0, y[j], y[2 + j], y[4 + j]])
+                .unwrap();
+            ctrl[j].get_real(&outputs, &mut o).unwrap();
+            tau[j] = o[0];
+        }
+        robot.set_real(&taus, &tau).unwrap();
+        robot.get_real(&after, &mut a).unwrap();
+        robot.get_integer(&impacts, &mut imp).unwrap();
+        if k < n {
+            robot.do_step(t, STEP, true).unwrap();
+            ctrl[0].do_step(t, STEP, true).unwrap();
+            ctrl[1].do_step(t, STEP, true).unwrap();
+        }
+    }
+    let loop_time = t_loop.elapsed();
+    robot.get_real(&measured[..2], &mut y[..2]).unwrap();
+    (loop_time, t_all.elapsed(), [y[0], y[1]])
+}
+
+fn python() -> Option<PathBuf> {
+    let venv = repo().join(".venv/bin/python");
+    if venv.is_file() {
+        return Some(venv);
+    }
+    Command::new("python3")
+        .args(["-c", "import fmpy"])
+        .status()
+        .ok()
+        .filter(|s| s.success())
+        .map(|_| PathBuf::from("python3"))
+}
+
+fn main() {
+    // `cargo bench` passes --bench; nothing to parse.
+    let dir = fmu_dir();
+    if !dir.join("Robot2R.fmu").is_file() {
+        eprintln!(
+            "benches/harness: no FMUs in {}: build them with cargo run --release -p fmu-build",
+            dir.display()
+        );
+        std::process::exit(2);
+    }
+    let sc = scenario();
+    let n = sc.steps();
+
+    // harness, end to end (load + setup + loop), then with the FMUs loaded
+    let t = Instant::now();
+    let first = harness::run_with(&Fmus::new(&dir), &sc, &RunOptions::default()).unwrap();
+    let end_to_end = t.elapsed();
+    let fmus = Fmus::new(&dir);
+    let mut best = Duration::MAX;
+    let mut best_setup = Duration::MAX;
+    let mut best_do_step = Duration::MAX;
+    let mut best_profiled = Duration::MAX;
+    for _ in 0..REPEAT {
+        let r = harness::run_with(&fmus, &sc, &RunOptions::default()).unwrap();
+        assert_eq!(r.joints, first.joints, "runs are deterministic");
+        best = best.min(r.stats.wall_time);
+        best_setup = best_setup.min(r.stats.setup_time);
+        let p = harness::run_with(
+            &fmus,
+            &sc,
+            &RunOptions {
+                profile: true,
+                ..RunOptions::default()
+            },
+        )
+        .unwrap();
+        if let Some(d) = p.stats.do_step_time {
+            best_do_step = best_do_step.min(d);
+        }
+        best_profiled = best_profiled.min(p.stats.wall_time);
+    }
+    let mut resolve = sc.clone();
+    resolve.algebraic_loop = LoopMode::Resolve;
+    let mut best_resolve = Duration::MAX;
+    let mut evals = 0;
+    for _ in 0..REPEAT {
+        let r = harness::run_with(&fmus, &resolve, &RunOptions::default()).unwrap();
+        assert_eq!(
+            r.joints, first.joints,
+            "FOM: the same trajectory resolved or not"
+        );
+        best_resolve = best_resolve.min(r.stats.wall_time);
+        evals = r.stats.loop_evaluations;
+    }
+    let mut best_min = Duration::MAX;
+    let mut min_end = [0.0; 2];
+    let mut min_e2e = Duration::MAX;
+    for _ in 0..REPEAT {
+        let (l, all, q) = minimal_master(&dir);
+        best_min = best_min.min(l);
+        min_e2e = min_e2e.min(all);
+        min_end = q;
+    }
+    let q_end = [
+        *first.joints[0].q.last().unwrap(),
+        *first.joints[1].q.last().unwrap(),
+    ];
+    assert_eq!(
+        q_end, min_end,
+        "the minimal master computes the same trajectory"
+    );
+
+    let h_us = per_step(best, n);
+    let ds_us = per_step(best_do_step, n);
+    let min_us = per_step(best_min, n);
+    println!("harness benchmark: coupled rigid arm + 2 first-order VSC, {n} steps of {STEP} s");
+    println!(
+        "  harness loop            {h_us:8.3} us/step  (setup {:.1} ms: instantiate + init; loading the FMUs once: {:.1} ms end to end)",
+        best_setup.as_secs_f64() * 1e3,
+        end_to_end.as_secs_f64() * 1e3
+    );
+    println!(
+        "  harness, loop=resolve   {:8.3} us/step  ({:.2} loop evaluations per step, 6 FMI calls each)",
+        per_step(best_resolve, n),
+        evals as f64 / n as f64
+    );
+    println!(
+        "  inside fmi2DoStep       {ds_us:8.3} us/step  (profiled run: {:.3} us/step)",
+        per_step(best_profiled, n)
+    );
+    println!("  minimal master          {min_us:8.3} us/step  (same FMI calls, nothing else)");
+    println!(
+        "  overhead vs minimal     {:8.3} us/step  (target < 1)",
+        h_us - min_us
+    );
+    println!(
+        "  overhead vs doStep      {:8.3} us/step  (upper bound: counts the FMUs' get/set)",
+        h_us - ds_us
+    );
+
+    let Some(py) = python() else {
+        println!("  fmpy: not run (no .venv/bin/python and no python3 with fmpy)");
+        return;
+    };
+    let script = repo().join("benches/harness_fmpy.py");
+    let out = Command::new(&py)
+        .arg(&script)
+        .arg(&dir)
+        .args([STOP.to_string(), STEP.to_string()])
+        .output()
+        .expect("run the fmpy benchmark");
+    if !out.status.success() {
+        println!(
+            "  fmpy: failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+                .lines()
+                .last()
+                .unwrap_or("")
+        );
+        std::process::exit(1);
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let field = |key: &str| -> f64 {
+        text.split_whitespace()
+            .find_map(|w| w.strip_prefix(key))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    };
+    let (py_loop, py_total) = (field("loop_us_per_step="), field("total_s="));
+    let (py_q1, py_q2) = (field("q1_end="), field("q2_end="));
+    println!("  fmpy loop               {py_loop:8.3} us/step  (end to end {py_total:.3} s)");
+    println!(
+        "  speedup, loop           {:8.1}x        (target >= 50)",
+        py_loop / h_us
+    );
+    println!(
+        "  speedup, end to end     {:8.1}x        (harness {:.3} s incl. unzipping, fmpy {:.3} s incl. extracting)",
+        py_total / end_to_end.as_secs_f64(),
+        end_to_end.as_secs_f64(),
+        py_total
+    );
+    println!(
+        "  same trajectory: |delta q1| = {:e}, |delta q2| = {:e}",
+        (py_q1 - q_end[0]).abs(),
+        (py_q2 - q_end[1]).abs()
+    );
+    let _ = min_e2e;
+}

@@ -1,0 +1,409 @@
+//! Loading an .fmu once and instantiating it many times.
+//!
+//! [`Fmu::load`] unzips the archive (the `fmi` crate extracts it into a temporary
+//! directory that lives as long as the [`Fmu`]) and reads its modelDescription into a
+//! name -> (value reference, type, causality) table and the output dependencies of the
+//! ModelStructure. An [`Fmu`] is `Send + Sync`: share one (an `Arc`, or [`super::Fmus`])
+//! between threads; each run creates its own [`Slave`]s (an FMI instance is not `Sync`),
+//! so the archive is unzipped once per process, not once per run. Every instance loads
+//! the same shared library (the dynamic loader maps it once; the FMUs keep no global
+//! state).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use fmi::fmi2::Fmi2Error;
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi2::schema::{Causality, ScalarVariableElement, Variability};
+use fmi::traits::{FmiImport, FmiInstance};
+
+use super::{Error, FmuError, fmulog};
+
+/// The FMI type of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+impl VarType {
+    pub fn name(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+            VarType::Enumeration => "Enumeration",
+        }
+    }
+}
+
+/// One variable of the modelDescription.
+#[derive(Clone, Debug)]
+pub struct Var {
+    pub name: String,
+    pub vr: u32,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+}
+
+/// A loaded .fmu: the unzipped archive and its interface.
+pub struct Fmu {
+    pub path: PathBuf,
+    pub model_identifier: String,
+    import: Fmi2Import,
+    vars: Vec<Var>,
+    by_name: HashMap<String, usize>,
+    /// Output name -> the inputs it depends on directly (ModelStructure/Outputs; an
+    /// Unknown without a `dependencies` attribute depends on every input).
+    deps: HashMap<String, Vec<String>>,
+}
+
+// The harness shares a loaded FMU between threads; instances are made per run.
+const _: () = {
+    const fn shared<T: Send + Sync>() {}
+    shared::<Fmu>();
+};
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Fmu({})", self.path.display())
+    }
+}
+
+impl Fmu {
+    /// Unzips and reads `path`.
+    pub fn load(path: &Path) -> Result<Self, Error> {
+        if !path.is_file() {
+            return Err(Error::MissingFmu {
+                path: path.to_owned(),
+            });
+        }
+        let import: Fmi2Import = fmi::import::from_path(path).map_err(|e| Error::Import {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+        let md = import.model_description();
+        let bad = |message: String| Error::Import {
+            path: path.to_owned(),
+            message,
+        };
+        if md.fmi_version != "2.0" {
+            return Err(bad(format!(
+                "fmiVersion {} (the harness imports FMI 2.0)",
+                md.fmi_version
+            )));
+        }
+        let model_identifier = md
+            .co_simulation
+            .as_ref()
+            .ok_or_else(|| bad("no CoSimulation interface".into()))?
+            .model_identifier
+            .clone();
+        let vars: Vec<Var> = md
+            .model_variables
+            .variables
+            .iter()
+            .map(|v| Var {
+                name: v.name.clone(),
+                vr: v.value_reference,
+                ty: match v.elem {
+                    ScalarVariableElement::Real(_) => VarType::Real,
+                    ScalarVariableElement::Integer(_) => VarType::Integer,
+                    ScalarVariableElement::Boolean(_) => VarType::Boolean,
+                    ScalarVariableElement::String => VarType::String,
+                    ScalarVariableElement::Enumeration => VarType::Enumeration,
+                },
+                causality: v.causality.clone(),
+                variability: v.variability.unwrap_or(Variability::Continuous),
+            })
+            .collect();
+        let by_name = vars
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v.name.clone(), i))
+            .collect();
+
+        // fmi-schema reads a missing `dependencies` attribute as an empty list, which
+        // would hide a dependency: look at the XML itself for which ones are missing.
+        let xml = std::fs::read_to_string(import.archive_path().join("modelDescription.xml"))
+            .unwrap_or_default();
+        let declared = outputs_with_declared_dependencies(&xml);
+        let inputs: Vec<String> = vars
+            .iter()
+            .filter(|v| v.causality == Causality::Input)
+            .map(|v| v.name.clone())
+            .collect();
+        let mut deps = HashMap::new();
+        for unknown in &md.model_structure.outputs.unknowns {
+            let Some(out) = vars.get(unknown.index as usize - 1) else {
+                return Err(bad(format!(
+                    "ModelStructure: no variable of index {}",
+                    unknown.index
+                )));
+            };
+            let list = if declared
+                .as_ref()
+                .is_some_and(|d| !d.contains(&unknown.index))
+            {
+                inputs.clone()
+            } else {
+                unknown
+                    .dependencies
+                    .iter()
+                    .filter_map(|&i| vars.get(i as usize - 1))
+                    .filter(|v| v.causality == Causality::Input)
+                    .map(|v| v.name.clone())
+                    .collect()
+            };
+            deps.insert(out.name.clone(), list);
+        }
+        Ok(Fmu {
+            path: path.to_owned(),
+            model_identifier,
+            import,
+            vars,
+            by_name,
+            deps,
+        })
+    }
+
+    /// The variable called `name`.
+    pub fn var(&self, name: &str) -> Option<&Var> {
+        self.by_name.get(name).map(|&i| &self.vars[i])
+    }
+
+    /// All variables, in modelDescription order.
+    pub fn vars(&self) -> &[Var] {
+        &self.vars
+    }
+
+    /// Value reference of `name`, which must exist (an interface fact of INTERFACE.md).
+    pub fn vr(&self, name: &str) -> Result<u32, Error> {
+        self.var(name).map(|v| v.vr).ok_or_else(|| Error::Import {
+            path: self.path.clone(),
+            message: format!(
+                "{} has no variable \"{name}\" (INTERFACE.md names it)",
+                self.model_identifier
+            ),
+        })
+    }
+
+    /// Whether output `output` depends directly on input `input` (ModelStructure).
+    pub fn depends(&self, output: &str, input: &str) -> bool {
+        self.deps
+            .get(output)
+            .is_some_and(|d| d.iter().any(|i| i == input))
+    }
+
+    /// The names of the variables of causality `parameter`.
+    pub fn parameter_names(&self) -> Vec<&str> {
+        self.vars
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter)
+            .map(|v| v.name.as_str())
+            .collect()
+    }
+
+    /// A new Co-Simulation instance named `name` (unique per process, for the log).
+    pub fn instantiate(&self, name: String) -> Result<Slave<'_>, Error> {
+        let inst = self
+            .import
+            .instantiate_cs(&name, false, false)
+            .map_err(|e| {
+                Error::Fmu(Box::new(FmuError {
+                    model: self.model_identifier.clone(),
+                    role: role_of(&name),
+                    call: "fmi2Instantiate",
+                    time: None,
+                    status: "failed",
+                    reached: None,
+                    message: fmulog::take(&name)
+                        .last()
+                        .map_or_else(|| e.to_string(), |m| m.text.clone()),
+                }))
+            })?;
+        Ok(Slave {
+            fmu: self,
+            inst,
+            name,
+        })
+    }
+}
+
+fn role_of(instance: &str) -> String {
+    instance.split('#').next().unwrap_or(instance).to_owned()
+}
+
+/// Indices of the `<Outputs>` Unknowns that carry a `dependencies` attribute, or `None`
+/// when the XML cannot be read (then the parsed lists are taken as they are).
+fn outputs_with_declared_dependencies(xml: &str) -> Option<Vec<u32>> {
+    let start = xml.find("<Outputs")?;
+    let end = start + xml[start..].find("</Outputs>")?;
+    let mut found = Vec::new();
+    for tag in xml[start..end].split("<Unknown").skip(1) {
+        let tag = &tag[..tag.find('>').unwrap_or(tag.len())];
+        let index = tag
+            .split("index=\"")
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .and_then(|s| s.parse().ok())?;
+        if tag.contains("dependencies=") {
+            found.push(index);
+        }
+    }
+    Some(found)
+}
+
+/// One instance of an [`Fmu`], with its calls mapped to [`Error`]s that carry the FMU's
+/// log message.
+pub struct Slave<'f> {
+    pub fmu: &'f Fmu,
+    pub inst: InstanceCS,
+    pub name: String,
+}
+
+fn status_name(e: &Fmi2Error) -> &'static str {
+    match e {
+        Fmi2Error::Discard => "fmi2Discard",
+        Fmi2Error::Error => "fmi2Error",
+        Fmi2Error::Fatal => "fmi2Fatal",
+        Fmi2Error::TypesPlatformMismatch(_) => "a types platform mismatch",
+    }
+}
+
+impl Slave<'_> {
+    /// The error for a failed `call` at simulation time `time`, with the FMU's message.
+    #[cold]
+    pub fn error(&mut self, call: &'static str, time: Option<f64>, e: Fmi2Error) -> Error {
+        let messages = fmulog::take(&self.name);
+        let message = messages
+            .iter()
+            .rev()
+            .find(|m| m.level <= log::Level::Warn || matches!(e, Fmi2Error::Discard))
+            .or(messages.last())
+            .map_or_else(
+                || "(the FMU logged no message)".to_owned(),
+                |m| m.text.clone(),
+            );
+        let status = status_name(&e);
+        let reached = match (&e, time) {
+            (Fmi2Error::Discard, Some(_)) => self.inst.last_successful_time().ok(),
+            _ => None,
+        };
+        Error::Fmu(Box::new(FmuError {
+            model: self.fmu.model_identifier.clone(),
+            role: role_of(&self.name),
+            call,
+            time,
+            status,
+            reached,
+            message,
+        }))
+    }
+
+    #[inline]
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64], t: f64) -> Result<(), Error> {
+        match self.inst.set_real(vrs, values) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(self.error("fmi2SetReal", Some(t), e)),
+        }
+    }
+
+    #[inline]
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64], t: f64) -> Result<(), Error> {
+        match self.inst.get_real(vrs, values) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(self.error("fmi2GetReal", Some(t), e)),
+        }
+    }
+
+    #[inline]
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32], t: f64) -> Result<(), Error> {
+        match self.inst.get_integer(vrs, values) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(self.error("fmi2GetInteger", Some(t), e)),
+        }
+    }
+
+    #[inline]
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+        match self.inst.do_step(t, h, true) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(self.error("fmi2DoStep", Some(t), e)),
+        }
+    }
+
+    /// Sets a parameter by name, with the value converted to the variable's type.
+    pub fn set_parameter(&mut self, var: &Var, value: &super::Value) -> Result<(), Error> {
+        use super::Value;
+        let vr = [var.vr];
+        let result = match (var.ty, value) {
+            (VarType::Real, Value::Real(v)) => self.inst.set_real(&vr, &[*v]),
+            (VarType::Real, Value::Integer(v)) => self.inst.set_real(&vr, &[*v as f64]),
+            (VarType::Integer | VarType::Enumeration, Value::Integer(v)) => {
+                let v = i32::try_from(*v).unwrap_or(if *v < 0 { i32::MIN } else { i32::MAX });
+                self.inst.set_integer(&vr, &[v])
+            }
+            (VarType::Boolean, Value::Boolean(v)) => self.inst.set_boolean(&vr, &[i32::from(*v)]),
+            (ty, value) => {
+                return Err(Error::Import {
+                    path: self.fmu.path.clone(),
+                    message: format!("{} is {}, not {value}", var.name, ty.name()),
+                });
+            }
+        };
+        match result {
+            Ok(_) => Ok(()),
+            Err(e) => Err(self.error("fmi2Set (parameter)", None, e)),
+        }
+    }
+
+    pub fn enter_initialization_mode(&mut self, start: f64) -> Result<(), Error> {
+        match FmiInstance::enter_initialization_mode(&mut self.inst, None, start, None) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(self.error("fmi2EnterInitializationMode", Some(start), e)),
+        }
+    }
+
+    pub fn exit_initialization_mode(&mut self, start: f64) -> Result<(), Error> {
+        match FmiInstance::exit_initialization_mode(&mut self.inst) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(self.error("fmi2ExitInitializationMode", Some(start), e)),
+        }
+    }
+
+    pub fn terminate(&mut self, t: f64) -> Result<(), Error> {
+        match FmiInstance::terminate(&mut self.inst) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(self.error("fmi2Terminate", Some(t), e)),
+        }
+    }
+}
+
+impl Drop for Slave<'_> {
+    fn drop(&mut self) {
+        fmulog::forget(&self.name);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_declared_dependencies() {
+        let xml = r#"<ModelStructure><Outputs>
+            <Unknown index="3" dependencies=""/>
+            <Unknown index="7" dependencies="1 2"/>
+            <Unknown index="8"/>
+        </Outputs><InitialUnknowns><Unknown index="9"/></InitialUnknowns>"#;
+        assert_eq!(outputs_with_declared_dependencies(xml), Some(vec![3, 7]));
+        assert_eq!(outputs_with_declared_dependencies("<x/>"), None);
+    }
+}

@@ -1,0 +1,714 @@
+//! The scenario: which FMUs, their parameters, the references, the master settings.
+//!
+//! A scenario is built in code (the study does) or read from TOML ([`Scenario::from_toml`],
+//! [`Scenario::from_file`]). The TOML format, every table closed (an unknown key is an
+//! error that names the line):
+//!
+//! ```toml
+//! description = "rigid joint 2 under the second-order VSC"   # optional
+//! fmu_dir = "../target/fmu"   # optional, relative to this file; default: $JOINTDF_FMU_DIR
+//!                             # or target/fmu in the current directory
+//! start_time = 0.0            # optional, default 0
+//! stop_time = 5.0             # [s]
+//! step = 1e-3                 # communication step [s]; stop - start must be a multiple
+//! master = "gauss_seidel"     # or "jacobi"; default gauss_seidel
+//! loop = "resolve"            # or "none"; default resolve (gauss_seidel), none (jacobi)
+//!
+//! [robot]                     # Robot2R parameters, by FMU variable name
+//! decoupled = true
+//! model2 = 0                  # 0 rigid, 1 friction, 2 backlash, 3 flexible
+//! q2_0 = 0.5
+//!
+//! [joint1]
+//! controller = "VSC"          # or "PID"
+//! reference = { type = "constant", value = 0.0 }   # optional, default constant 0
+//! [joint1.parameters]         # the controller's parameters, by FMU variable name
+//! order = 1
+//!
+//! [joint2]
+//! controller = "VSC"
+//! parameters = { order = 2, K = 10.0, tau_max = 10.0, xi = 2.5, omega_n = 10.0 }
+//! reference = { type = "sinusoid", amplitude = 0.1, frequency = 2.0 }
+//! ```
+//!
+//! References ([`Reference`]), with their exact derivatives `dq_ref`, `ddq_ref`:
+//! - `{ type = "constant", value }`;
+//! - `{ type = "step", initial = 0, final, time = 0 }`: `final` from `time` on (the
+//!   derivatives are 0: the impulse at the jump is not represented);
+//! - `{ type = "ramp", initial = 0, slope, start = 0, stop = never }`: slope [rad/s]
+//!   between `start` and `stop`, constant before and after;
+//! - `{ type = "sinusoid", offset = 0, amplitude, frequency, phase = 0 }`:
+//!   `offset + amplitude sin(frequency t + phase)`, frequency in rad/s.
+//!
+//! Parameter values are TOML numbers or booleans; their names and types are checked
+//! against the FMU's modelDescription when the run starts (a Real takes an integer or a
+//! float, an Integer an integer, a Boolean a boolean). An unknown name is reported with
+//! the closest valid names and the line it is on.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::Error;
+
+/// How the master orders the exchange at a communication point.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Master {
+    /// At `t_k`: read the robot, set the controllers' inputs, read their torques, set the
+    /// torques on the robot, then step every FMU.
+    #[default]
+    GaussSeidel,
+    /// At `t_k`: every FMU's inputs come from the outputs all FMUs had at `t_k` before any
+    /// new input is set (the robot sees the torques computed from the previous inputs).
+    Jacobi,
+}
+
+impl fmt::Display for Master {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Master::GaussSeidel => "gauss_seidel",
+            Master::Jacobi => "jacobi",
+        })
+    }
+}
+
+/// What the master does about an algebraic loop (detected from the ModelStructure).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoopMode {
+    /// Solve it at each communication point (see the module docs of `harness`).
+    #[default]
+    Resolve,
+    /// Plain stepping: the controller sees the acceleration of the last set torque.
+    None,
+}
+
+impl fmt::Display for LoopMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            LoopMode::Resolve => "resolve",
+            LoopMode::None => "none",
+        })
+    }
+}
+
+/// The controller FMU of a joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+pub enum ControllerKind {
+    #[serde(rename = "VSC")]
+    Vsc,
+    #[serde(rename = "PID")]
+    Pid,
+}
+
+impl ControllerKind {
+    /// Its modelIdentifier (and .fmu file stem).
+    pub fn model_identifier(self) -> &'static str {
+        match self {
+            ControllerKind::Vsc => "VSC",
+            ControllerKind::Pid => "PID",
+        }
+    }
+}
+
+/// A joint's position reference, with exact derivatives.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Reference {
+    Constant {
+        value: f64,
+    },
+    Step {
+        #[serde(default)]
+        initial: f64,
+        #[serde(rename = "final")]
+        final_value: f64,
+        #[serde(default)]
+        time: f64,
+    },
+    Ramp {
+        #[serde(default)]
+        initial: f64,
+        slope: f64,
+        #[serde(default)]
+        start: f64,
+        #[serde(default)]
+        stop: Option<f64>,
+    },
+    Sinusoid {
+        #[serde(default)]
+        offset: f64,
+        amplitude: f64,
+        /// [rad/s]
+        frequency: f64,
+        #[serde(default)]
+        phase: f64,
+    },
+}
+
+impl Default for Reference {
+    fn default() -> Self {
+        Reference::Constant { value: 0.0 }
+    }
+}
+
+impl Reference {
+    /// `(q_ref, dq_ref, ddq_ref)` at `t`.
+    pub fn at(&self, t: f64) -> [f64; 3] {
+        match *self {
+            Reference::Constant { value } => [value, 0.0, 0.0],
+            Reference::Step {
+                initial,
+                final_value,
+                time,
+            } => [if t >= time { final_value } else { initial }, 0.0, 0.0],
+            Reference::Ramp {
+                initial,
+                slope,
+                start,
+                stop,
+            } => {
+                let stop = stop.unwrap_or(f64::INFINITY);
+                if t < start {
+                    [initial, 0.0, 0.0]
+                } else if t < stop {
+                    [initial + slope * (t - start), slope, 0.0]
+                } else {
+                    [initial + slope * (stop - start), 0.0, 0.0]
+                }
+            }
+            Reference::Sinusoid {
+                offset,
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                let (s, c) = (frequency * t + phase).sin_cos();
+                [
+                    offset + amplitude * s,
+                    amplitude * frequency * c,
+                    -amplitude * frequency * frequency * s,
+                ]
+            }
+        }
+    }
+
+    /// The value if the reference is constant over all time.
+    pub fn constant_value(&self) -> Option<f64> {
+        match *self {
+            Reference::Constant { value } => Some(value),
+            _ => None,
+        }
+    }
+
+    fn check(&self) -> Result<(), String> {
+        let values: Vec<(&str, f64)> = match *self {
+            Reference::Constant { value } => vec![("value", value)],
+            Reference::Step {
+                initial,
+                final_value,
+                time,
+            } => vec![("initial", initial), ("final", final_value), ("time", time)],
+            Reference::Ramp {
+                initial,
+                slope,
+                start,
+                stop,
+            } => {
+                if let Some(stop) = stop
+                    && stop < start
+                {
+                    return Err(format!("ramp stop = {stop} is before start = {start}"));
+                }
+                vec![
+                    ("initial", initial),
+                    ("slope", slope),
+                    ("start", start),
+                    ("stop", stop.unwrap_or(0.0)),
+                ]
+            }
+            Reference::Sinusoid {
+                offset,
+                amplitude,
+                frequency,
+                phase,
+            } => vec![
+                ("offset", offset),
+                ("amplitude", amplitude),
+                ("frequency", frequency),
+                ("phase", phase),
+            ],
+        };
+        match values.iter().find(|(_, v)| !v.is_finite()) {
+            Some((name, v)) => Err(format!("{name} = {v} is not finite")),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A parameter value as written; converted to the FMU variable's type when the run starts.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Value {
+    Real(f64),
+    Integer(i64),
+    Boolean(bool),
+}
+
+impl From<f64> for Value {
+    fn from(v: f64) -> Self {
+        Value::Real(v)
+    }
+}
+impl From<i64> for Value {
+    fn from(v: i64) -> Self {
+        Value::Integer(v)
+    }
+}
+impl From<i32> for Value {
+    fn from(v: i32) -> Self {
+        Value::Integer(v.into())
+    }
+}
+impl From<bool> for Value {
+    fn from(v: bool) -> Self {
+        Value::Boolean(v)
+    }
+}
+
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Value::Real(v) => write!(f, "{v:?}"),
+            Value::Integer(v) => write!(f, "{v}"),
+            Value::Boolean(v) => write!(f, "{v}"),
+        }
+    }
+}
+
+/// One joint: its controller FMU, that FMU's parameters and the reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    pub controller: ControllerKind,
+    /// By FMU variable name.
+    pub parameters: BTreeMap<String, Value>,
+    pub reference: Reference,
+}
+
+impl Joint {
+    /// A VSC with its default gains (Fig. 5), surface of order 1 or 2, reference 0.
+    pub fn vsc(order: i32) -> Self {
+        Joint {
+            controller: ControllerKind::Vsc,
+            parameters: BTreeMap::from([("order".to_owned(), Value::Integer(order.into()))]),
+            reference: Reference::default(),
+        }
+    }
+
+    /// A PID with its default gains, reference 0.
+    pub fn pid() -> Self {
+        Joint {
+            controller: ControllerKind::Pid,
+            parameters: BTreeMap::new(),
+            reference: Reference::default(),
+        }
+    }
+
+    /// Sets a controller parameter (builder style).
+    pub fn with(mut self, name: &str, value: impl Into<Value>) -> Self {
+        self.parameters.insert(name.to_owned(), value.into());
+        self
+    }
+
+    /// Sets the reference (builder style).
+    pub fn reference(mut self, reference: Reference) -> Self {
+        self.reference = reference;
+        self
+    }
+}
+
+/// Where a scenario was read from: the file and the line of every key, for messages.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Origin {
+    pub file: PathBuf,
+    /// `"robot.m1"`, `"joint2.parameters.K"` -> 1-based line.
+    pub lines: BTreeMap<String, usize>,
+}
+
+/// One closed-loop co-simulation: Robot2R and one controller FMU per joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    pub description: Option<String>,
+    /// Directory of Robot2R.fmu, VSC.fmu, PID.fmu; `None`: [`default_fmu_dir`].
+    pub fmu_dir: Option<PathBuf>,
+    pub start_time: f64,
+    pub stop_time: f64,
+    /// Communication step.
+    pub step: f64,
+    pub master: Master,
+    pub algebraic_loop: LoopMode,
+    /// Robot2R parameters, by FMU variable name.
+    pub robot: BTreeMap<String, Value>,
+    pub joints: [Joint; 2],
+    /// Set by the TOML reader; used in messages only.
+    pub origin: Option<Origin>,
+}
+
+impl Default for Scenario {
+    /// Both joints rigid (FMU defaults), first-order VSC on both, references 0, 1 s at 1 ms.
+    fn default() -> Self {
+        Scenario {
+            description: None,
+            fmu_dir: None,
+            start_time: 0.0,
+            stop_time: 1.0,
+            step: 1e-3,
+            master: Master::GaussSeidel,
+            algebraic_loop: LoopMode::Resolve,
+            robot: BTreeMap::new(),
+            joints: [Joint::vsc(1), Joint::vsc(1)],
+            origin: None,
+        }
+    }
+}
+
+/// The FMU directory used when a scenario names none: `$JOINTDF_FMU_DIR`, else
+/// `target/fmu` (relative to the current directory).
+pub fn default_fmu_dir() -> PathBuf {
+    std::env::var_os("JOINTDF_FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("target/fmu"))
+}
+
+// ------------------------------------------------------------------------ TOML
+type Params = BTreeMap<toml::Spanned<String>, toml::Spanned<toml::Value>>;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    description: Option<String>,
+    fmu_dir: Option<PathBuf>,
+    start_time: Option<f64>,
+    stop_time: f64,
+    step: f64,
+    master: Option<Master>,
+    #[serde(rename = "loop")]
+    algebraic_loop: Option<LoopMode>,
+    #[serde(default)]
+    robot: Params,
+    joint1: RawJoint,
+    joint2: RawJoint,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawJoint {
+    controller: ControllerKind,
+    #[serde(default)]
+    parameters: Params,
+    #[serde(default)]
+    reference: Option<toml::Spanned<Reference>>,
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+fn column_of(text: &str, offset: usize) -> usize {
+    let offset = offset.min(text.len());
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    text[start..offset].chars().count() + 1
+}
+
+impl Scenario {
+    /// Reads a scenario file; `fmu_dir` in it is relative to the file's directory.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, Error> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+        let mut scenario = Self::from_toml(&text, path)?;
+        if let Some(dir) = &scenario.fmu_dir
+            && dir.is_relative()
+        {
+            let base = path.parent().unwrap_or(Path::new(""));
+            scenario.fmu_dir = Some(base.join(dir));
+        }
+        Ok(scenario)
+    }
+
+    /// Parses TOML text; `file` is only used in messages.
+    pub fn from_toml(text: &str, file: &Path) -> Result<Self, Error> {
+        let malformed = |line: Option<usize>, message: String| Error::Scenario {
+            file: file.to_owned(),
+            line,
+            message,
+        };
+        let raw: RawScenario = toml::from_str(text).map_err(|e| {
+            let message = e.message().trim().replace('\n', " ");
+            match e.span() {
+                // a missing top-level key has the whole document as its span
+                Some(span) if span.start == 0 && message.starts_with("missing field") => {
+                    malformed(None, message)
+                }
+                Some(span) => Error::Scenario {
+                    file: file.to_owned(),
+                    line: Some(line_of(text, span.start)),
+                    message: format!("column {}: {message}", column_of(text, span.start)),
+                },
+                None => malformed(None, message),
+            }
+        })?;
+
+        let mut lines = BTreeMap::new();
+        let mut params = |prefix: &str, raw: Params| -> Result<BTreeMap<String, Value>, Error> {
+            let mut out = BTreeMap::new();
+            for (key, value) in raw {
+                let line = line_of(text, key.span().start);
+                let name = key.into_inner();
+                let full = format!("{prefix}.{name}");
+                let v = match value.get_ref() {
+                    toml::Value::Float(v) => Value::Real(*v),
+                    toml::Value::Integer(v) => Value::Integer(*v),
+                    toml::Value::Boolean(v) => Value::Boolean(*v),
+                    other => {
+                        return Err(malformed(
+                            Some(line),
+                            format!(
+                                "{full}: expected a number or a boolean, found {} {other}",
+                                other.type_str()
+                            ),
+                        ));
+                    }
+                };
+                lines.insert(full, line);
+                out.insert(name, v);
+            }
+            Ok(out)
+        };
+        let robot = params("robot", raw.robot)?;
+        let mut joint = |n: usize, raw: RawJoint| -> Result<Joint, Error> {
+            let parameters = params(&format!("joint{n}.parameters"), raw.parameters)?;
+            let reference = match raw.reference {
+                Some(r) => {
+                    let line = line_of(text, r.span().start);
+                    let r = r.into_inner();
+                    r.check()
+                        .map_err(|m| malformed(Some(line), format!("joint{n}.reference: {m}")))?;
+                    r
+                }
+                None => Reference::default(),
+            };
+            Ok(Joint {
+                controller: raw.controller,
+                parameters,
+                reference,
+            })
+        };
+        let joints = [joint(1, raw.joint1)?, joint(2, raw.joint2)?];
+        let master = raw.master.unwrap_or_default();
+        let algebraic_loop = raw.algebraic_loop.unwrap_or(match master {
+            Master::GaussSeidel => LoopMode::Resolve,
+            Master::Jacobi => LoopMode::None,
+        });
+        let scenario = Scenario {
+            description: raw.description,
+            fmu_dir: raw.fmu_dir,
+            start_time: raw.start_time.unwrap_or(0.0),
+            stop_time: raw.stop_time,
+            step: raw.step,
+            master,
+            algebraic_loop,
+            robot,
+            joints,
+            origin: Some(Origin {
+                file: file.to_owned(),
+                lines,
+            }),
+        };
+        scenario.check()?;
+        Ok(scenario)
+    }
+
+    /// The line a key (`"robot.m1"`) was written on, if read from a file.
+    pub fn line_of(&self, key: &str) -> Option<usize> {
+        self.origin.as_ref()?.lines.get(key).copied()
+    }
+
+    /// The FMU directory: `fmu_dir` or [`default_fmu_dir`].
+    pub fn fmu_dir(&self) -> PathBuf {
+        self.fmu_dir.clone().unwrap_or_else(default_fmu_dir)
+    }
+
+    /// Number of communication steps.
+    pub fn steps(&self) -> usize {
+        ((self.stop_time - self.start_time) / self.step).round() as usize
+    }
+
+    /// The communication point `k`: `start + k h`.
+    pub fn time(&self, k: usize) -> f64 {
+        self.start_time + k as f64 * self.step
+    }
+
+    /// Checks what does not need the FMUs: times, step, master/loop combination.
+    pub fn check(&self) -> Result<(), Error> {
+        let err = |message: String| Error::Scenario {
+            file: self
+                .origin
+                .as_ref()
+                .map_or_else(|| PathBuf::from("<scenario>"), |o| o.file.clone()),
+            line: None,
+            message,
+        };
+        let (t0, t1, h) = (self.start_time, self.stop_time, self.step);
+        if !(t0.is_finite() && t1.is_finite() && h.is_finite()) {
+            return Err(err(format!(
+                "start_time = {t0}, stop_time = {t1} and step = {h} must be finite"
+            )));
+        }
+        if h <= 0.0 {
+            return Err(err(format!("step = {h} must be > 0")));
+        }
+        if t1 <= t0 {
+            return Err(err(format!(
+                "stop_time = {t1} must be after start_time = {t0}"
+            )));
+        }
+        let n = (t1 - t0) / h;
+        if (n - n.round()).abs() > 1e-9 * n.max(1.0) {
+            return Err(err(format!(
+                "stop_time - start_time = {} is not a multiple of step = {h} ({n} steps)",
+                t1 - t0
+            )));
+        }
+        if n.round() > 1e9 {
+            return Err(err(format!("{n} steps are too many")));
+        }
+        if self.master == Master::Jacobi && self.algebraic_loop == LoopMode::Resolve {
+            return Err(err(
+                "loop = \"resolve\" needs master = \"gauss_seidel\": a Jacobi master by definition \
+                 feeds every FMU the outputs of the last communication point (use loop = \"none\")"
+                    .into(),
+            ));
+        }
+        for (j, joint) in self.joints.iter().enumerate() {
+            joint
+                .reference
+                .check()
+                .map_err(|m| err(format!("joint{}.reference: {m}", j + 1)))?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+stop_time = 2
+step = 0.001
+[robot]
+decoupled = true
+model2 = 1
+q2_0 = 0.5
+[joint1]
+controller = "VSC"
+[joint2]
+controller = "PID"
+parameters = { Kp = 40, tau_max = 10.0 }
+reference = { type = "sinusoid", amplitude = 0.1, frequency = 2.0 }
+"#;
+
+    #[test]
+    fn reads_a_scenario_with_lines() {
+        let s = Scenario::from_toml(GOOD, Path::new("x.toml")).unwrap();
+        assert_eq!(s.steps(), 2000);
+        assert_eq!(s.robot["model2"], Value::Integer(1));
+        assert_eq!(s.robot["decoupled"], Value::Boolean(true));
+        assert_eq!(s.joints[1].parameters["Kp"], Value::Integer(40));
+        assert_eq!(s.line_of("robot.q2_0"), Some(7));
+        assert_eq!(s.line_of("joint2.parameters.Kp"), Some(12));
+        assert_eq!(s.master, Master::GaussSeidel);
+        assert_eq!(s.algebraic_loop, LoopMode::Resolve);
+        assert_eq!(s.joints[0].reference, Reference::Constant { value: 0.0 });
+    }
+
+    #[test]
+    fn malformed_names_line_and_field() {
+        let bad = GOOD.replace("step = 0.001", "step = 0.001\nstepp = 2");
+        let e = Scenario::from_toml(&bad, Path::new("x.toml")).unwrap_err();
+        let m = e.to_string();
+        assert!(m.starts_with("x.toml:4:"), "{m}");
+        assert!(m.contains("stepp"), "{m}");
+        let bad = GOOD.replace("type = \"sinusoid\"", "type = \"sine\"");
+        let m = Scenario::from_toml(&bad, Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(m.starts_with("x.toml:13:"), "{m}");
+        assert!(m.contains("sine"), "{m}");
+    }
+
+    #[test]
+    fn references_have_exact_derivatives() {
+        let s = Reference::Sinusoid {
+            offset: 0.1,
+            amplitude: 0.2,
+            frequency: 3.0,
+            phase: 0.5,
+        };
+        let h = 1e-5;
+        for t in [0.0, 0.3, 1.7] {
+            let [q, dq, ddq] = s.at(t);
+            let (qp, qm) = (s.at(t + h), s.at(t - h));
+            assert!(((qp[0] - qm[0]) / (2.0 * h) - dq).abs() < 1e-8);
+            assert!(((qp[1] - qm[1]) / (2.0 * h) - ddq).abs() < 1e-7);
+            assert!((q - (0.1 + 0.2 * (3.0 * t + 0.5).sin())).abs() < 1e-15);
+        }
+        let r = Reference::Ramp {
+            initial: 1.0,
+            slope: 2.0,
+            start: 1.0,
+            stop: Some(2.0),
+        };
+        assert_eq!(r.at(0.5), [1.0, 0.0, 0.0]);
+        assert_eq!(r.at(1.5), [2.0, 2.0, 0.0]);
+        assert_eq!(r.at(3.0), [3.0, 0.0, 0.0]);
+        let st = Reference::Step {
+            initial: 0.0,
+            final_value: 0.3,
+            time: 0.1,
+        };
+        assert_eq!(st.at(0.05)[0], 0.0);
+        assert_eq!(st.at(0.1)[0], 0.3);
+    }
+
+    #[test]
+    fn jacobi_defaults_to_plain_stepping_and_refuses_resolve() {
+        let j = GOOD.replace("step = 0.001", "step = 0.001\nmaster = \"jacobi\"");
+        let s = Scenario::from_toml(&j, Path::new("x.toml")).unwrap();
+        assert_eq!(s.algebraic_loop, LoopMode::None);
+        let j = j.replace(
+            "master = \"jacobi\"",
+            "master = \"jacobi\"\nloop = \"resolve\"",
+        );
+        assert!(Scenario::from_toml(&j, Path::new("x.toml")).is_err());
+    }
+
+    #[test]
+    fn stop_time_must_be_a_multiple_of_the_step() {
+        let bad = GOOD.replace("stop_time = 2", "stop_time = 2.0005");
+        let m = Scenario::from_toml(&bad, Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(m.contains("not a multiple of step"), "{m}");
+    }
+}

@@ -1,0 +1,289 @@
+//! Export of a scenario's closed loop as an SSP 1.0 archive (`.ssp`), so that the system
+//! runs in other tools without this harness.
+//!
+//! The archive holds `SystemStructure.ssd` and `resources/<model>.fmu` (the very FMUs the
+//! harness runs). The system `ClosedLoop` has three components, `robot` (Robot2R),
+//! `joint1`, `joint2` (VSC or PID), connected as the harness wires them (robot `q_j`,
+//! `dq_j`, and for a VSC `ddq_j`, to controller `j`; controller `tau` to robot `tau_j`).
+//! Each component carries a `ParameterBinding` with inline `ParameterValues`: the
+//! scenario's parameters and, as start values of the controller inputs, the constant
+//! references `q_ref` (and `dq_ref = ddq_ref = 0`), named by FMU variable as SSP 1.0
+//! allows for FMU components. `DefaultExperiment` gives start and stop time; an
+//! annotation of type `org.jointdf.master` gives the communication step, the master and
+//! the loop mode of the scenario.
+//!
+//! What SSP cannot carry, and what was decided:
+//! - **References**: SSP 1.0 has no signal sources, so only constant references are
+//!   exported; a step, ramp or sinusoid reference is refused with a message.
+//! - **Master algorithm and step**: SSP 1.0 does not define them (hence the annotation).
+//!   The connections are listed in the order of the scenario's master: for Gauss-Seidel
+//!   the robot's outputs first, then the torques; for Jacobi the torques first. A master
+//!   that propagates the connections in document order before stepping every component
+//!   (fmpy's container FMU does) then computes exactly what the harness computes.
+//! - **Algebraic loop**: no SSP master resolves it; an exported second-order VSC runs as
+//!   with `loop = "none"`.
+//! - Unconnected inputs (`q_ref`, `dq_ref`, `ddq_ref`) are not declared as connectors,
+//!   only bound as start values: fmpy's `simulate_ssp` mishandles an input connector
+//!   without a connection. Parameters are not declared as connectors either (the SSD
+//!   schema does not require it for FMU components).
+//! - fmpy's `simulate_ssp` does not apply the ParameterBindings (it takes a
+//!   `parameter_set` argument instead), starts every connection at 0 instead of the
+//!   components' initial outputs, and reads a Boolean parameter value as a number (so
+//!   `false` would become true: Boolean parameters equal to `false`, the FMU's default
+//!   for `decoupled`, are left out). So fmpy's own SSP master runs the file, but not the
+//!   harness's algorithm; the exact comparison goes through fmpy's container FMU built
+//!   from this file (tests/test_harness_ssp.py).
+
+use std::io::Write;
+use std::path::Path;
+
+use super::master::check_parameters;
+use super::{ControllerKind, Error, Fmus, Master, Scenario, Value};
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn param_xml(name: &str, ty: &str, value: &str) -> String {
+    format!(
+        "              <ssv:Parameter name=\"{}\"><ssv:{ty} value=\"{value}\"/></ssv:Parameter>\n",
+        esc(name)
+    )
+}
+
+fn value_xml(name: &str, var_ty: super::fmu::VarType, v: &Value) -> Option<String> {
+    use super::fmu::VarType;
+    Some(match (var_ty, v) {
+        (VarType::Real, Value::Real(x)) => param_xml(name, "Real", &format!("{x:e}")),
+        (VarType::Real, Value::Integer(i)) => param_xml(name, "Real", &format!("{i}")),
+        (VarType::Integer | VarType::Enumeration, Value::Integer(i)) => {
+            param_xml(name, "Integer", &i.to_string())
+        }
+        (VarType::Boolean, Value::Boolean(false)) => return None,
+        (VarType::Boolean, Value::Boolean(true)) => param_xml(name, "Boolean", "true"),
+        _ => return None,
+    })
+}
+
+/// The SystemStructure.ssd of `scenario` (checked against the FMUs of `fmus`).
+pub fn system_structure(fmus: &Fmus, sc: &Scenario) -> Result<String, Error> {
+    sc.check()?;
+    let file = sc
+        .origin
+        .as_ref()
+        .map_or_else(|| "<scenario>".into(), |o| o.file.clone());
+    let mut refs = [0.0; 2];
+    for (j, joint) in sc.joints.iter().enumerate() {
+        refs[j] = joint
+            .reference
+            .constant_value()
+            .ok_or_else(|| Error::Scenario {
+                file: file.clone(),
+                line: None,
+                message: format!(
+                    "joint{}.reference: only constant references can be exported to SSP \
+                 (SSP 1.0 has no signal sources)",
+                    j + 1
+                ),
+            })?;
+    }
+    let robot = fmus.get("Robot2R")?;
+    let robot_params = check_parameters(&robot, sc, "robot", &sc.robot, "set by the master")?;
+
+    let mut elements = String::new();
+    // robot
+    let mut conn = String::new();
+    for u in ["tau1", "tau2"] {
+        conn.push_str(&format!(
+            "          <ssd:Connector name=\"{u}\" kind=\"input\"><ssc:Real/></ssd:Connector>\n"
+        ));
+    }
+    for y in [
+        "q1", "q2", "dq1", "dq2", "ddq1", "ddq2", "qm1", "qm2", "dqm1", "dqm2", "energy",
+    ] {
+        conn.push_str(&format!(
+            "          <ssd:Connector name=\"{y}\" kind=\"output\"><ssc:Real/></ssd:Connector>\n"
+        ));
+    }
+    let mut pv = String::new();
+    for (var, value) in &robot_params {
+        pv.extend(value_xml(&var.name, var.ty, value));
+    }
+    elements.push_str(&component("robot", "Robot2R", &conn, &pv));
+    let mut wiring_in = Vec::new(); // robot -> controllers
+    let mut wiring_out = Vec::new(); // controllers -> robot
+    for (j, joint) in sc.joints.iter().enumerate() {
+        let n = j + 1;
+        let name = format!("joint{n}");
+        let model = joint.controller.model_identifier();
+        let fmu = fmus.get(model)?;
+        let params = check_parameters(
+            &fmu,
+            sc,
+            &format!("joint{n}.parameters"),
+            &joint.parameters,
+            "set by the master",
+        )?;
+        let vsc = joint.controller == ControllerKind::Vsc;
+        let measured: &[&str] = if vsc {
+            &["q", "dq", "ddq"]
+        } else {
+            &["q", "dq"]
+        };
+        let mut conn = String::new();
+        for u in measured {
+            conn.push_str(&format!(
+                "          <ssd:Connector name=\"{u}\" kind=\"input\"><ssc:Real/></ssd:Connector>\n"
+            ));
+            wiring_in.push((
+                "robot".to_owned(),
+                format!("{u}{n}"),
+                name.clone(),
+                u.to_string(),
+            ));
+        }
+        let outputs: &[&str] = if vsc { &["tau", "sigma"] } else { &["tau"] };
+        for y in outputs {
+            conn.push_str(&format!(
+                "          <ssd:Connector name=\"{y}\" kind=\"output\"><ssc:Real/></ssd:Connector>\n"
+            ));
+        }
+        wiring_out.push((
+            name.clone(),
+            "tau".to_owned(),
+            "robot".to_owned(),
+            format!("tau{n}"),
+        ));
+        let mut pv = String::new();
+        for (var, value) in &params {
+            pv.extend(value_xml(&var.name, var.ty, value));
+        }
+        pv.push_str(&param_xml("q_ref", "Real", &format!("{:e}", refs[j])));
+        pv.push_str(&param_xml("dq_ref", "Real", "0"));
+        if vsc {
+            pv.push_str(&param_xml("ddq_ref", "Real", "0"));
+        }
+        elements.push_str(&component(&name, model, &conn, &pv));
+    }
+    let order: Vec<_> = match sc.master {
+        Master::GaussSeidel => wiring_in.iter().chain(&wiring_out).collect(),
+        Master::Jacobi => wiring_out.iter().chain(&wiring_in).collect(),
+    };
+    let mut connections = String::new();
+    for (se, sc_, ee, ec) in order {
+        connections.push_str(&format!(
+            "      <ssd:Connection startElement=\"{se}\" startConnector=\"{sc_}\" \
+             endElement=\"{ee}\" endConnector=\"{ec}\"/>\n"
+        ));
+    }
+    let name = sc
+        .origin
+        .as_ref()
+        .and_then(|o| o.file.file_stem())
+        .map_or_else(
+            || "jointdf".to_owned(),
+            |s| s.to_string_lossy().into_owned(),
+        );
+    Ok(format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="{name}" generationTool="jointdf {version}"{description}>
+  <ssd:System name="ClosedLoop">
+    <ssd:Elements>
+{elements}    </ssd:Elements>
+    <ssd:Connections>
+{connections}    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="{t0:e}" stopTime="{t1:e}"/>
+  <ssd:Annotations>
+    <ssc:Annotation type="org.jointdf.master">
+      <jointdf:Master xmlns:jointdf="https://jointdf.invalid/ssp" step="{h:e}" algorithm="{master}" loop="{lp}" connectionOrder="as listed, propagated before every component steps"/>
+    </ssc:Annotation>
+  </ssd:Annotations>
+</ssd:SystemStructureDescription>
+"#,
+        name = esc(&name),
+        version = env!("CARGO_PKG_VERSION"),
+        description = sc
+            .description
+            .as_ref()
+            .map_or_else(String::new, |d| format!(" description=\"{}\"", esc(d))),
+        t0 = sc.start_time,
+        t1 = sc.stop_time,
+        h = sc.step,
+        master = sc.master,
+        lp = sc.algebraic_loop,
+    ))
+}
+
+fn component(name: &str, model: &str, connectors: &str, params: &str) -> String {
+    let bindings = if params.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version=\"1.0\" name=\"{name}\">
+                <ssv:Parameters>
+{params}                </ssv:Parameters>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+"
+        )
+        .replace(
+            "              <ssv:Parameter ",
+            "                  <ssv:Parameter ",
+        )
+    };
+    format!(
+        "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" \
+         source=\"resources/{model}.fmu\">
+        <ssd:Connectors>
+{connectors}        </ssd:Connectors>
+{bindings}      </ssd:Component>
+"
+    )
+}
+
+/// Writes the closed loop of `scenario` as an SSP 1.0 archive at `path`.
+pub fn export(fmus: &Fmus, sc: &Scenario, path: &Path) -> Result<(), Error> {
+    let ssd = system_structure(fmus, sc)?;
+    let mut models = vec!["Robot2R"];
+    for j in &sc.joints {
+        let m = j.controller.model_identifier();
+        if !models.contains(&m) {
+            models.push(m);
+        }
+    }
+    let io = |e: String| Error::Io {
+        path: path.to_owned(),
+        message: e,
+    };
+    let file = std::fs::File::create(path).map_err(|e| io(e.to_string()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let deflated = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    let stored =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    zip.start_file("SystemStructure.ssd", deflated)
+        .map_err(|e| io(e.to_string()))?;
+    zip.write_all(ssd.as_bytes())
+        .map_err(|e| io(e.to_string()))?;
+    for m in models {
+        let src = fmus.get(m)?.path.clone();
+        let bytes = std::fs::read(&src).map_err(|e| Error::Io {
+            path: src.clone(),
+            message: e.to_string(),
+        })?;
+        zip.start_file(format!("resources/{m}.fmu"), stored)
+            .map_err(|e| io(e.to_string()))?;
+        zip.write_all(&bytes).map_err(|e| io(e.to_string()))?;
+    }
+    zip.finish().map_err(|e| io(e.to_string()))?;
+    Ok(())
+}
