@@ -6,8 +6,9 @@
 //! binaries/linux64/<id>.so             the cdylib of fmus/<name>
 //! documentation/index.html             equations, variables and defaults
 //! ```
-//! It runs two cargo commands (the FMU crates and the `fmu-md` generator, in release),
-//! then zips. Options: `--debug` builds the debug profile instead.
+//! It runs one cargo command (the FMU crates and the `fmu-md` generator, profile
+//! `fmu-release`: release without debug info, stripped), then zips. Options: `--debug`
+//! builds the dev profile instead.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -60,7 +61,13 @@ fn run() -> Result<(), String> {
     let debug = std::env::args().any(|a| a == "--debug");
     let root = workspace_root();
     let target = target_dir(&root);
-    let profile = if debug { "debug" } else { "release" };
+    // The FMUs ship without debug info and symbols beyond the fmi2* exports (profile
+    // fmu-release in the workspace Cargo.toml); --debug builds the dev profile.
+    let (profile, dir) = if debug {
+        ("dev", "debug")
+    } else {
+        ("fmu-release", "fmu-release")
+    };
     let mut build = vec![
         "build",
         "--quiet",
@@ -69,10 +76,9 @@ fn run() -> Result<(), String> {
         "fmu-md",
         "-p",
         "jointdf-fmus",
+        "--profile",
+        profile,
     ];
-    if !debug {
-        build.push("--release");
-    }
     let members: Vec<String> = std::fs::read_dir(root.join("fmus"))
         .map_err(|e| format!("cannot list fmus/: {e}"))?
         .filter_map(|e| e.ok())
@@ -85,7 +91,7 @@ fn run() -> Result<(), String> {
     cargo(&root, &build)?;
     let staging = target.join("fmu/staging");
     let _ = std::fs::remove_dir_all(&staging);
-    let md = target.join(profile).join("fmu-md");
+    let md = target.join(dir).join("fmu-md");
     let out = Command::new(&md)
         .arg(&staging)
         .output()
@@ -100,7 +106,7 @@ fn run() -> Result<(), String> {
         let Some((id, lib)) = line.split_once(' ') else {
             continue;
         };
-        let so = target.join(profile).join(format!("lib{lib}.so"));
+        let so = target.join(dir).join(format!("lib{lib}.so"));
         let dir = staging.join(id);
         let files = vec![
             (

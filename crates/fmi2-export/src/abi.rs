@@ -17,7 +17,7 @@ use crate::ctypes::*;
 
 use crate::description::guid;
 use crate::instance::{FmiError, FmiResult, Instance, Snapshot, Status, Typed};
-use crate::model::{Model, Value};
+use crate::model::{Kind, Model, Value};
 use crate::state;
 
 const INSTANCE_MAGIC: u64 = 0x4a44_4649_4e53_5432; // "JDFINST2"
@@ -415,7 +415,7 @@ pub unsafe extern "C" fn get_real<M: Model>(
             let out = slice_mut(value, nvr, "value", F)?;
             comp.inst.get(
                 F,
-                "Real",
+                Kind::Real,
                 vrs,
                 |v, m| match v {
                     Value::Real(a) => Some((a.get)(m)),
@@ -441,7 +441,7 @@ pub unsafe extern "C" fn get_integer<M: Model>(
             let out = slice_mut(value, nvr, "value", F)?;
             comp.inst.get(
                 F,
-                "Integer",
+                Kind::Integer,
                 vrs,
                 |v, m| match v {
                     Value::Integer(a) => Some((a.get)(m)),
@@ -467,7 +467,7 @@ pub unsafe extern "C" fn get_boolean<M: Model>(
             let out = slice_mut(value, nvr, "value", F)?;
             comp.inst.get(
                 F,
-                "Boolean",
+                Kind::Boolean,
                 vrs,
                 |v, m| match v {
                     Value::Boolean(a) => Some(fmi2Boolean::from((a.get)(m))),
@@ -494,7 +494,7 @@ pub unsafe extern "C" fn get_string<M: Model>(
             let mut strings = vec![String::new(); nvr];
             comp.inst.get(
                 F,
-                "String",
+                Kind::String,
                 vrs,
                 |v, m| match v {
                     Value::String(a) => Some((a.get)(m)),
@@ -526,8 +526,7 @@ pub unsafe extern "C" fn set_real<M: Model>(
         call::<M>(c, F, |comp| {
             let vrs = slice(vr, nvr, "vr", F)?;
             let vals = slice(value, nvr, "value", F)?;
-            comp.inst
-                .set(F, vrs, vals.iter().map(|&x| Typed::Real(x)).collect())?;
+            comp.inst.set(F, vrs, vals, |&x| Typed::Real(x))?;
             Ok(Status::Ok)
         })
     }
@@ -544,8 +543,7 @@ pub unsafe extern "C" fn set_integer<M: Model>(
         call::<M>(c, F, |comp| {
             let vrs = slice(vr, nvr, "vr", F)?;
             let vals = slice(value, nvr, "value", F)?;
-            comp.inst
-                .set(F, vrs, vals.iter().map(|&x| Typed::Integer(x)).collect())?;
+            comp.inst.set(F, vrs, vals, |&x| Typed::Integer(x))?;
             Ok(Status::Ok)
         })
     }
@@ -562,11 +560,7 @@ pub unsafe extern "C" fn set_boolean<M: Model>(
         call::<M>(c, F, |comp| {
             let vrs = slice(vr, nvr, "vr", F)?;
             let vals = slice(value, nvr, "value", F)?;
-            comp.inst.set(
-                F,
-                vrs,
-                vals.iter().map(|&x| Typed::Boolean(x != 0)).collect(),
-            )?;
+            comp.inst.set(F, vrs, vals, |&x| Typed::Boolean(x != 0))?;
             Ok(Status::Ok)
         })
     }
@@ -591,7 +585,7 @@ pub unsafe extern "C" fn set_string<M: Model>(
                     })
                 })
                 .collect::<FmiResult<Vec<_>>>()?;
-            comp.inst.set(F, vrs, strings)?;
+            comp.inst.set(F, vrs, &strings, Typed::clone)?;
             Ok(Status::Ok)
         })
     }

@@ -3,7 +3,9 @@
 //! is legal in the current state and that its arguments are valid, and changes nothing
 //! when it returns an error (except a failed doStep, which the standard makes final).
 
-use crate::model::{Causality, Events, LOG_CATEGORIES, Model, StepOutcome, Value, Variability};
+use crate::model::{
+    Causality, Events, Kind, LOG_CATEGORIES, Model, StepOutcome, Value, Variability, Variable,
+};
 
 /// Status of a call, as in `fmi2Status` (without `fmi2Pending`: no asynchronous steps).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -125,14 +127,23 @@ pub enum Typed {
 }
 
 impl Typed {
-    fn type_name(&self) -> &'static str {
+    fn kind(&self) -> Kind {
         match self {
-            Typed::Real(_) => "Real",
-            Typed::Integer(_) => "Integer",
-            Typed::Boolean(_) => "Boolean",
-            Typed::String(_) => "String",
+            Typed::Real(_) => Kind::Real,
+            Typed::Integer(_) => Kind::Integer,
+            Typed::Boolean(_) => Kind::Boolean,
+            Typed::String(_) => Kind::String,
         }
     }
+}
+
+fn wrong_type<M>(function: &str, vr: u32, var: &Variable<M>, kind: Kind) -> FmiError {
+    FmiError::error(format!(
+        "{function}: value reference {vr} is \"{}\", a {} variable, not {}",
+        var.name,
+        var.value.type_name(),
+        kind.name()
+    ))
 }
 
 const CAT_EVENTS: usize = 3;
@@ -282,7 +293,7 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    fn lookup(&self, function: &str, vr: u32) -> FmiResult<&'static crate::model::Variable<M>> {
+    fn lookup(&self, function: &str, vr: u32) -> FmiResult<&'static Variable<M>> {
         M::variables().get(vr as usize).ok_or_else(|| {
             FmiError::error(format!(
                 "{function}: unknown value reference {vr} ({} has {} variables, 0..{})",
@@ -300,105 +311,116 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Reads variables of one type; `read` receives each variable's value.
+    /// Reads variables of one type; `read` receives each variable's value. Every
+    /// reference is checked before anything is read (no allocation on this path).
     pub fn get<T>(
         &mut self,
         function: &str,
-        type_name: &str,
+        kind: Kind,
         vrs: &[u32],
         mut read: impl FnMut(&Value<M>, &M) -> Option<T>,
         out: &mut [T],
     ) -> FmiResult<()> {
         self.require(function, allowed::GET)?;
-        let vars = vrs
-            .iter()
-            .map(|&vr| {
-                let var = self.lookup(function, vr)?;
-                if var.value.type_name() != type_name {
-                    return Err(FmiError::error(format!(
-                        "{function}: value reference {vr} is \"{}\", a {} variable, not {type_name}",
-                        var.name,
-                        var.value.type_name()
-                    )));
-                }
-                Ok(var)
-            })
-            .collect::<FmiResult<Vec<_>>>()?;
+        for &vr in vrs {
+            let var = self.lookup(function, vr)?;
+            if var.value.kind() != kind {
+                return Err(wrong_type(function, vr, var, kind));
+            }
+        }
         self.refresh();
-        for (slot, var) in out.iter_mut().zip(vars) {
-            // The type was checked above, so `read` yields a value.
-            if let Some(v) = read(&var.value, &self.model) {
+        for (slot, &vr) in out.iter_mut().zip(vrs) {
+            // Checked above: the reference exists and has this type.
+            if let Some(v) = read(&M::variables()[vr as usize].value, &self.model) {
                 *slot = v;
             }
         }
         Ok(())
     }
 
+    /// Checks that `value` may be assigned to `var` now; returns whether it is a
+    /// tunable parameter changed while stepping (the model must then accept it).
+    fn check_set(
+        &self,
+        function: &str,
+        vr: u32,
+        var: &Variable<M>,
+        value: &Typed,
+    ) -> FmiResult<bool> {
+        let name = var.name;
+        if var.value.kind() != value.kind() {
+            return Err(wrong_type(function, vr, var, value.kind()));
+        }
+        let retune = match (var.causality, self.phase) {
+            (Causality::Output | Causality::Local, _) => {
+                return Err(FmiError::error(format!(
+                    "{function}: \"{name}\" is an {}: it cannot be set",
+                    var.causality.as_str()
+                )));
+            }
+            (Causality::Parameter, StepComplete) if var.variability != Variability::Tunable => {
+                return Err(FmiError::error(format!(
+                    "{function}: \"{name}\" is a fixed parameter: it can only be set before \
+                     fmi2ExitInitializationMode"
+                )));
+            }
+            (Causality::Parameter, StepComplete) => true,
+            _ => false,
+        };
+        let numeric = match value {
+            Typed::Real(x) => Some(*x),
+            Typed::Integer(i) => Some(f64::from(*i)),
+            _ => None,
+        };
+        if let Some(x) = numeric {
+            if !x.is_finite() {
+                return Err(FmiError::error(format!(
+                    "{function}: \"{name}\" = {x} rejected: values must be finite"
+                )));
+            }
+            let below = var.min.is_some_and(|min| x < min);
+            let above = var.max.is_some_and(|max| x > max);
+            if below || above {
+                return Err(FmiError::error(format!(
+                    "{function}: \"{name}\" = {x} is outside its range [{}, {}]",
+                    var.min.map_or("-inf".into(), |v| v.to_string()),
+                    var.max.map_or("inf".into(), |v| v.to_string())
+                )));
+            }
+        }
+        Ok(retune)
+    }
+
     /// Sets variables: every reference and value is checked first; nothing is changed
     /// unless all are valid (and, while stepping, the model accepts the new tuning).
-    pub fn set(&mut self, function: &str, vrs: &[u32], values: Vec<Typed>) -> FmiResult<()> {
+    /// `typed` wraps one C value; no allocation unless a tunable parameter changes.
+    pub fn set<T>(
+        &mut self,
+        function: &str,
+        vrs: &[u32],
+        values: &[T],
+        typed: impl Fn(&T) -> Typed,
+    ) -> FmiResult<()> {
         self.require(function, allowed::SET)?;
-        let mut checked = Vec::with_capacity(vrs.len());
         let mut retune = false;
         for (&vr, value) in vrs.iter().zip(values) {
             let var = self.lookup(function, vr)?;
-            let name = var.name;
-            if var.value.type_name() != value.type_name() {
-                return Err(FmiError::error(format!(
-                    "{function}: value reference {vr} is \"{name}\", a {} variable, not {}",
-                    var.value.type_name(),
-                    value.type_name()
-                )));
-            }
-            match (var.causality, self.phase) {
-                (Causality::Output | Causality::Local, _) => {
-                    return Err(FmiError::error(format!(
-                        "{function}: \"{name}\" is an {}: it cannot be set",
-                        var.causality.as_str()
-                    )));
-                }
-                (Causality::Parameter, StepComplete) if var.variability != Variability::Tunable => {
-                    return Err(FmiError::error(format!(
-                        "{function}: \"{name}\" is a fixed parameter: it can only be set before \
-                         fmi2ExitInitializationMode"
-                    )));
-                }
-                (Causality::Parameter, StepComplete) => retune = true,
-                _ => {}
-            }
-            let numeric = match &value {
-                Typed::Real(x) => Some(*x),
-                Typed::Integer(i) => Some(f64::from(*i)),
-                _ => None,
-            };
-            if let Some(x) = numeric {
-                if !x.is_finite() {
-                    return Err(FmiError::error(format!(
-                        "{function}: \"{name}\" = {x} rejected: values must be finite"
-                    )));
-                }
-                let below = var.min.is_some_and(|min| x < min);
-                let above = var.max.is_some_and(|max| x > max);
-                if below || above {
-                    return Err(FmiError::error(format!(
-                        "{function}: \"{name}\" = {x} is outside its range [{}, {}]",
-                        var.min.map_or("-inf".into(), |v| v.to_string()),
-                        var.max.map_or("inf".into(), |v| v.to_string())
-                    )));
-                }
-            }
-            checked.push((var, value));
+            retune |= self.check_set(function, vr, var, &typed(value))?;
         }
-        let old: Vec<Typed> = checked
-            .iter()
-            .map(|(var, _)| current(&var.value, &self.model))
-            .collect();
-        for (var, value) in &checked {
-            assign(&var.value, &mut self.model, value.clone());
+        let vars = M::variables();
+        let old: Vec<Typed> = if retune {
+            vrs.iter()
+                .map(|&vr| current(&vars[vr as usize].value, &self.model))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        for (&vr, value) in vrs.iter().zip(values) {
+            assign(&vars[vr as usize].value, &mut self.model, typed(value));
         }
         if retune && let Err(message) = self.model.retune() {
-            for ((var, _), value) in checked.iter().zip(old) {
-                assign(&var.value, &mut self.model, value);
+            for (&vr, value) in vrs.iter().zip(old) {
+                assign(&vars[vr as usize].value, &mut self.model, value);
             }
             return Err(FmiError::error(format!(
                 "{function}: {message}; the old values are kept"

@@ -62,15 +62,41 @@ pub enum Value<M> {
     String(Access<M, String>),
 }
 
+/// The FMI base type of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl Kind {
+    /// The FMI type name (`Real`, `Integer`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Boolean => "Boolean",
+            Kind::String => "String",
+        }
+    }
+}
+
 impl<M> Value<M> {
+    /// The FMI base type of the variable.
+    pub fn kind(&self) -> Kind {
+        match self {
+            Self::Real(_) => Kind::Real,
+            Self::Integer(_) => Kind::Integer,
+            Self::Boolean(_) => Kind::Boolean,
+            Self::String(_) => Kind::String,
+        }
+    }
+
     /// The FMI type name of the variable (`Real`, `Integer`, ...).
     pub fn type_name(&self) -> &'static str {
-        match self {
-            Self::Real(_) => "Real",
-            Self::Integer(_) => "Integer",
-            Self::Boolean(_) => "Boolean",
-            Self::String(_) => "String",
-        }
+        self.kind().name()
     }
 
     /// Whether the variable has a setter.

@@ -436,9 +436,13 @@ impl Model for Robot2R {
             return Err("the arm is not initialized".into());
         };
         let t_end = robot.time() + h;
-        let before = (robot.modes(), robot.outputs(self.tau).impacts);
+        // Modes and impact counts before the step, only when events are logged (the
+        // outputs cost a mass matrix and its solve: not on the hot path).
+        let before = events
+            .enabled
+            .then(|| (robot.modes(), robot.outputs(self.tau).impacts));
         let result = robot.advance(t_end, self.tau);
-        if events.enabled {
+        if let Some(before) = before {
             let (modes, impacts) = (robot.modes(), robot.outputs(self.tau).impacts);
             for j in 0..2 {
                 if impacts[j] != before.1[j] {
