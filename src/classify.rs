@@ -121,6 +121,13 @@ pub fn fundamental(x: &[f64], w_dt: f64, start: usize, end: usize) -> f64 {
 
 /// Classifies `e` sampled every `dt` seconds.
 pub fn classify(e: &[f64], dt: f64, s: &Settings) -> Behaviour {
+    classify_with_torque(e, None, dt, s)
+}
+
+/// Classifies `e`, with the controller's torque `tau` when known: a joint is at rest only
+/// if the torque has settled too (a stuck joint whose integral action is still winding
+/// up will move again, so it has not converged).
+pub fn classify_with_torque(e: &[f64], tau: Option<&[f64]>, dt: f64, s: &Settings) -> Behaviour {
     let n = e.len();
     let start = ((1.0 - s.window) * n as f64) as usize;
     let win = &e[start.min(n)..];
@@ -147,7 +154,12 @@ pub fn classify(e: &[f64], dt: f64, s: &Settings) -> Behaviour {
     }
     let tail = &win[win.len() * 3 / 4..];
     let offset = mean(tail);
-    if spread(tail) <= s.rest_tolerance {
+    let torque_settled = tau.is_none_or(|u| {
+        let u_tail = &u[n - tail.len().min(u.len())..];
+        let scale = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        spread(u_tail) <= 1e-6 * scale + 1e-12
+    });
+    if spread(tail) <= s.rest_tolerance && torque_settled {
         return Behaviour {
             class: Class::Converged,
             amplitude: 0.0,
@@ -185,7 +197,7 @@ pub fn classify(e: &[f64], dt: f64, s: &Settings) -> Behaviour {
     {
         return diverging(amplitude, frequency);
     }
-    if a2 < a1 * (1.0 - s.growth) || !oscillating {
+    if a2 < a1 * (1.0 - s.growth) {
         // Decaying (or a monotone creep): it comes to rest.
         return Behaviour {
             class: Class::Converged,
@@ -193,6 +205,17 @@ pub fn classify(e: &[f64], dt: f64, s: &Settings) -> Behaviour {
             frequency: 0.0,
             offset,
             period_spread: 0.0,
+        };
+    }
+    if !oscillating {
+        // Moving, neither settling nor repeating within the window: e.g. stick-slip
+        // slower than the window.
+        return Behaviour {
+            class: Class::Irregular,
+            amplitude,
+            frequency,
+            offset: level,
+            period_spread: pspread,
         };
     }
     let class = if pspread <= s.period_spread {
@@ -276,6 +299,19 @@ mod tests {
             classify(&e, dt, &Settings::default()).class,
             Class::Diverging
         );
+    }
+
+    #[test]
+    fn a_stuck_joint_whose_torque_still_winds_up_has_not_converged() {
+        let dt = 1e-3;
+        let e = sample(|_| 0.05, 20.0, dt);
+        let tau = sample(|t| 0.5 * t - 5.0, 20.0, dt);
+        let b = classify_with_torque(&e, Some(&tau), dt, &Settings::default());
+        assert_ne!(b.class, Class::Converged, "{b:?}");
+        let tau = sample(|_| 2.0, 20.0, dt);
+        let b = classify_with_torque(&e, Some(&tau), dt, &Settings::default());
+        assert_eq!(b.class, Class::Converged);
+        assert!((b.offset - 0.05).abs() < 1e-12);
     }
 
     #[test]

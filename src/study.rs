@@ -425,6 +425,11 @@ pub fn cases(quick: bool) -> Vec<Case> {
             add("backlash_eps", 2, Plant::Backlash { eps: e }, ctrl, true);
         }
     }
+    // PID + friction hunts by stick-slip with periods of several seconds that grow as
+    // the error shrinks: those runs are longer, so that the window holds some periods.
+    for c in out.iter_mut().filter(|c| c.group == "friction_pid") {
+        c.stop_time = if quick { 60.0 } else { 160.0 };
+    }
     out
 }
 
@@ -510,7 +515,12 @@ fn simulate(fmus: &Fmus, case: &Case) -> Result<Simulation, String> {
     let run =
         harness::run_with(fmus, &scenario, &RunOptions::default()).map_err(|e| e.to_string())?;
     let s = &run.joints[case.joint - 1];
-    let b: Behaviour = classify::classify(&s.e, case.step, &classify::Settings::default());
+    let b: Behaviour = classify::classify_with_torque(
+        &s.e,
+        Some(&s.tau),
+        case.step,
+        &classify::Settings::default(),
+    );
     Ok(Simulation {
         class: b.class,
         amplitude: b.amplitude,
