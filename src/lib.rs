@@ -1,2 +1,5 @@
 #![doc = include_str!("../README.md")]
 #![forbid(unsafe_code)]
+pub mod charts;
+pub mod classify;
+pub mod harness;

@@ -34,7 +34,7 @@ pub use forced::{DfError, ForcedResponse, Numerics};
 pub use linear::TransferFunction;
 pub use map::{
     ControllerMap, ControllerMapPoint, PlantMap, PlantMapPoint, controller_map, logspace,
-    plant_map, plant_map_torque,
+    plant_map, plant_map_torque, plant_map_warm,
 };
 pub use nonlinearity::{StaticNonlinearity, n_sat};
 pub use plant::{Coordinate, PlantDf, PlantPoint};
