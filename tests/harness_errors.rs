@@ -166,9 +166,12 @@ fn unknown_names_come_with_the_closest_valid_ones_and_the_line() {
     );
 }
 
+/// (case name, edits of the scenario text as (from, to), expected message tail).
+type Malformed<'a> = (&'a str, &'a [(&'a str, &'a str)], &'a str);
+
 #[test]
 fn malformed_scenarios_name_the_line_and_the_field() {
-    let cases: [(&str, &[(&str, &str)], &str); 6] = [
+    let cases: [Malformed; 6] = [
         (
             "unknown_key",
             &[("step = 1e-3\n", "step = 1e-3\nstepsize = 2\n")],
