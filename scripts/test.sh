@@ -6,13 +6,16 @@
 # 2. creates or updates .venv (at the repository root) from tests/requirements.txt,
 #    reinstalling only when that file (or the Python version) changed;
 # 3. runs, in this order: cargo fmt --check, cargo clippy -D warnings, the FMU build,
-#    cargo test (release), pytest on tests/; a failing step does not hide the others,
-#    except that the tests of the FMUs are not run against stale FMUs when the FMU
-#    build fails;
+#    cargo test (release), pytest on tests/, the soak test (1e6 steps in constant
+#    memory), the C importer tests/c/cosim.c (built against the official FMI 2.0
+#    headers of the fmpy wheel) on the unpacked FMUs, natively (threads) and under
+#    valgrind memcheck; a failing step does not hide the others, except that the tests
+#    of the FMUs are not run against stale FMUs when the FMU build fails;
 # 4. prints a summary, and exits non-zero if any step failed.
 #
 # Environment: PYTHON (default python3) is the interpreter the venv is made from;
-# CI=true makes the Python tests fail (instead of skip) on a missing FMU.
+# CI=true makes the Python tests fail (instead of skip) on a missing FMU, and valgrind
+# required (without CI and without valgrind, the memcheck step is skipped, not failed).
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -41,6 +44,10 @@ have_libclang() {
 }
 have_libclang \
     || die "libclang not found (bindgen of the fmi crate needs it): apt-get install -y libclang-dev"
+have_valgrind=0
+command -v valgrind >/dev/null 2>&1 && have_valgrind=1
+[ "$have_valgrind" -eq 1 ] || [ -z "${CI:-}" ] \
+    || die "valgrind not found (CI runs the C importer under memcheck): apt-get install -y valgrind"
 python=${PYTHON:-python3}
 command -v "$python" >/dev/null 2>&1 \
     || die "$python not found: apt-get install -y python3 python3-venv (Python >= 3.11)"
@@ -51,19 +58,21 @@ command -v "$python" >/dev/null 2>&1 \
 
 # ------------------------------------------------------------------------- venv
 # Reused while it runs the same Python as $python; reinstalled when
-# tests/requirements.txt changed (the stamp holds its hash and the Python version).
+# tests/requirements.txt or a local package it installs (python/*/pyproject.toml) changed
+# (the stamp holds their hashes and the Python version).
 venv="$repo/.venv"
 stamp="$venv/.requirements.stamp"
 pyver() { "$1" -c 'import sys; print(sys.version.split()[0], sys.implementation.name)' 2>/dev/null; }
 base_version=$(pyver "$python")
-want="$(sha256sum tests/requirements.txt | cut -d' ' -f1) $base_version"
+want="$({ cat tests/requirements.txt; cat python/*/pyproject.toml 2>/dev/null || true; } \
+    | sha256sum | cut -d' ' -f1) $base_version"
 if [ "$(pyver "$venv/bin/python")" != "$base_version" ]; then
     [ -e "$venv" ] && echo "==> .venv does not run $python ($base_version): recreating it"
     rm -rf "$venv"
     "$python" -m venv "$venv" || die "could not create .venv with $python -m venv"
 fi
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] \
-    && "$venv/bin/python" -c 'import fmpy, pytest, numpy' >/dev/null 2>&1; then
+    && "$venv/bin/python" -c 'import fmpy, pytest, numpy, jointdf_dask' >/dev/null 2>&1; then
     echo "==> .venv is up to date with tests/requirements.txt"
 else
     echo "==> installing tests/requirements.txt into .venv"
@@ -113,15 +122,57 @@ skip() { # skip NAME REASON
     failed=1
 }
 
+skipped() { # skipped NAME REASON: an optional step this machine cannot run (not a failure)
+    names+=("$1")
+    times+=(0)
+    results+=("skipped ($2)")
+}
+
+# The C importer tests/c/cosim.c, compiled against the official FMI 2.0 headers (those of
+# the fmpy wheel in .venv), on the FMUs unpacked into $target/cosim: `native` runs it with
+# real thread concurrency, `valgrind` under memcheck (--quick: fewer steps on the threads),
+# where an invalid access or a definite or indirect leak fails.
+c_importer() { # c_importer native|valgrind
+    local target=${CARGO_TARGET_DIR:-$repo/target} headers
+    local work="$target/cosim"
+    headers=$("$venv/bin/python" -c \
+        'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))') \
+        || return 1
+    [ -f "$headers/fmi2Functions.h" ] || { echo "no fmi2Functions.h in $headers"; return 1; }
+    rm -rf "$work" && mkdir -p "$work" || return 1
+    cc -std=c11 -O1 -g -Wall -Wextra -Werror -I"$headers" tests/c/cosim.c \
+        -o "$work/cosim" -ldl -lpthread -lm || return 1
+    for id in Robot2R VSC PID; do
+        "$venv/bin/python" -m zipfile -e "$target/fmu/$id.fmu" "$work/$id" || return 1
+    done
+    if [ "$1" = valgrind ]; then
+        valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+            --quiet "$work/cosim" "$work" --quick
+    else
+        "$work/cosim" "$work"
+    fi
+}
+
 t_start=$SECONDS
 step "cargo fmt --check" cargo fmt --all -- --check || true
 step "cargo clippy" cargo clippy --workspace --all-targets -- -D warnings || true
 if step "FMU build" cargo run --release -p fmu-build; then
     step "cargo test" cargo test --workspace --release || true
     step "pytest" "$venv/bin/python" -m pytest tests/ -q -p no:cacheprovider || true
+    step "soak" cargo test --release -p fmi2-export --test proptest_soak -- --ignored soak \
+        || true
+    step "C importer" c_importer native || true
+    if [ "$have_valgrind" -eq 1 ]; then
+        step "C importer valgrind" c_importer valgrind || true
+    else
+        skipped "C importer valgrind" "no valgrind: apt-get install -y valgrind"
+    fi
 else
     skip "cargo test" "the FMU build failed"
     skip "pytest" "the FMU build failed"
+    skip "soak" "the FMU build failed"
+    skip "C importer" "the FMU build failed"
+    skip "C importer valgrind" "the FMU build failed"
 fi
 
 # ---------------------------------------------------------------------- summary

@@ -256,25 +256,20 @@ fn an_fmu_error_is_reported_with_its_message_and_the_time() {
          setup: fmi2SetReal: \"eps2\" = 1.5 is outside its range [0, 1]"
     );
 
-    // during the run: plain stepping of the SOM loop with a huge gain and limit blows the
-    // state up, and the robot refuses to integrate a non-finite state
+    // during the run: a reference so large that the PID's error integral overflows, and
+    // the PID refuses the step
     let f = scenario_file(
         "blow_up",
-        "rigid_som_vsc.toml",
-        &[
-            ("decoupled = false", "decoupled = true"),
-            ("loop = \"resolve\"", "loop = \"none\""),
-            ("K = 10.0, tau_max = 10.0", "K = 1000.0, tau_max = 1e300"),
-        ],
+        "rigid_pid.toml",
+        &[("value = 0.2", "value = 1.7e308")],
     );
     let (code, err) = simulate_file(&f);
     assert_eq!(code, 1);
     let line = one_line(&err);
     assert!(
         line.starts_with(
-            "jointdf simulate: Robot2R (robot) returned fmi2Error from fmi2DoStep at t = 0.0"
-        ) && line.contains(" s: fmi2DoStep at t = 0.0")
-            && line.contains("non-finite"),
+            "jointdf simulate: PID (joint1) returned fmi2Error from fmi2DoStep at t = "
+        ) && line.contains("overflows"),
         "{line}"
     );
 

@@ -115,6 +115,11 @@ impl<M: Model> Component<M> {
     }
 
     fn flush(&mut self) {
+        // Every call ends here: the usual case, nothing pending, costs one compare (not a
+        // Vec taken, iterated and dropped).
+        if self.inst.pending_logs.is_empty() {
+            return;
+        }
         for (s, category, message) in std::mem::take(&mut self.inst.pending_logs) {
             self.log(s, category, &message);
         }
@@ -413,16 +418,7 @@ pub unsafe extern "C" fn get_real<M: Model>(
         call::<M>(c, F, |comp| {
             let vrs = slice(vr, nvr, "vr", F)?;
             let out = slice_mut(value, nvr, "value", F)?;
-            comp.inst.get(
-                F,
-                Kind::Real,
-                vrs,
-                |v, m| match v {
-                    Value::Real(a) => Some((a.get)(m)),
-                    _ => None,
-                },
-                out,
-            )?;
+            comp.inst.get_real(F, vrs, out)?;
             Ok(Status::Ok)
         })
     }

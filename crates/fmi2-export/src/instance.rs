@@ -102,6 +102,53 @@ pub struct Snapshot<M> {
     pub model: M,
 }
 
+impl<M: Model> Snapshot<M> {
+    /// Checks a snapshot decoded from bytes for what an instance can never be in: times
+    /// that are not finite or out of order, a settable variable that is not finite or
+    /// outside its declared range (what `set` refuses), and whatever the model refuses
+    /// ([`Model::validate_restored`]). (Outputs are not checked: fmi2GetReal refuses a
+    /// non-finite one anyway, and a valid state can have one for extreme inputs.)
+    pub fn validate(&self) -> Result<(), String> {
+        let (t, t0, last) = (self.time, self.start_time, self.last_successful_time);
+        if !(t.is_finite() && t0.is_finite() && last.is_finite()) {
+            return Err(format!(
+                "time = {t}, startTime = {t0}, lastSuccessfulTime = {last} must be finite"
+            ));
+        }
+        if !(t0 <= t && last <= t) {
+            return Err(format!(
+                "time = {t} is before startTime = {t0} or lastSuccessfulTime = {last}"
+            ));
+        }
+        if matches!(self.phase, Instantiated | InitializationMode) && t != t0 {
+            return Err(format!(
+                "time = {t} differs from startTime = {t0} before initialization"
+            ));
+        }
+        if let Some(stop) = self.stop_time
+            && !(stop.is_finite() && t <= stop + 1e-9 * (1.0 + stop.abs()))
+        {
+            return Err(format!("time = {t} is after stopTime = {stop}"));
+        }
+        for var in M::variables().iter().filter(|v| v.value.settable()) {
+            let x = match &var.value {
+                Value::Real(a) => (a.get)(&self.model),
+                Value::Integer(a) => f64::from((a.get)(&self.model)),
+                _ => continue,
+            };
+            let in_range = var.min.is_none_or(|m| x >= m) && var.max.is_none_or(|m| x <= m);
+            if !(x.is_finite() && in_range) {
+                return Err(format!(
+                    "\"{}\" = {x} is not a value it can be set to",
+                    var.name
+                ));
+            }
+        }
+        let initialized = matches!(self.phase, StepComplete | StepFailed | Terminated);
+        self.model.validate_restored(initialized)
+    }
+}
+
 /// One instance of model `M`.
 pub struct Instance<M: Model> {
     pub name: String,
@@ -338,6 +385,31 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// fmi2GetReal: [`get`](Self::get) of Reals that refuses a value that is not finite
+    /// (the model's equations overflowing for extreme parameters or inputs): an importer
+    /// never receives NaN or infinity with fmi2OK.
+    pub fn get_real(&mut self, function: &str, vrs: &[u32], out: &mut [f64]) -> FmiResult<()> {
+        self.get(
+            function,
+            Kind::Real,
+            vrs,
+            |v, m| match v {
+                Value::Real(a) => Some((a.get)(m)),
+                _ => None,
+            },
+            out,
+        )?;
+        match out.iter().position(|x| !x.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(FmiError::error(format!(
+                "{function}: \"{}\" = {} is not finite: the equations overflow for the current \
+                 parameters and inputs",
+                M::variables()[vrs[i] as usize].name,
+                out[i]
+            ))),
+        }
+    }
+
     /// Checks that `value` may be assigned to `var` now; returns whether it is a
     /// tunable parameter changed while stepping (the model must then accept it).
     fn check_set(
@@ -445,6 +517,16 @@ impl<M: Model> Instance<M> {
             )));
         }
         let t_end = t + h;
+        // A step too small for the resolution of t (t + h == t), or one from a point
+        // accepted just before the instance's time that ends before it, would not move the
+        // instance forward (or move it back): refuse it.
+        if t_end <= self.time {
+            return Err(FmiError::error(format!(
+                "fmi2DoStep: the step from {t} by {h} ends at {t_end}, not after the instance's \
+                 time {}: communicationStepSize is below the resolution of the time",
+                self.time
+            )));
+        }
         if let Some(stop) = self.stop_time
             && t_end > stop + 1e-9 * (1.0 + stop.abs())
         {

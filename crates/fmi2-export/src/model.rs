@@ -359,6 +359,19 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
         Ok(())
     }
 
+    /// Checks a model decoded from a serialized FMU state (fmi2DeSerializeFMUstate) before
+    /// it is accepted: what `new`, `set`, `initialize` and `do_step` never produce must be
+    /// refused here (the checksum only proves the bytes were not damaged by accident).
+    /// `initialized`: the state was saved after fmi2ExitInitializationMode succeeded, so
+    /// the checks of `initialize` hold. The export layer has already checked the times and
+    /// that every settable variable is finite and in its declared range. The default
+    /// accepts: override it for internal state (an integral, a simulated arm) the variable
+    /// table does not show.
+    fn validate_restored(&self, initialized: bool) -> Result<(), String> {
+        let _ = initialized;
+        Ok(())
+    }
+
     /// Recompute outputs after inputs changed (called lazily before a get).
     fn update_outputs(&mut self) {}
 

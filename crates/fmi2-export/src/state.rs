@@ -10,8 +10,10 @@
 //! ..      8     FNV-1a 64 checksum (u64 LE) of every byte before it
 //! ```
 //! A blob of another model, another GUID (another variable table), another format
-//! version, with a wrong length or checksum, or whose payload does not decode, is refused
-//! with a message saying which check failed; nothing is read blindly.
+//! version, with a wrong length or checksum, whose payload does not decode, or which
+//! decodes to a state no instance can be in ([`Snapshot::validate`]: the checksum only
+//! catches accidents), is refused with a message saying which check failed; nothing is
+//! read blindly.
 
 use crate::instance::Snapshot;
 use crate::model::Model;
@@ -132,5 +134,8 @@ pub fn decode<M: Model>(bytes: &[u8], guid: &str) -> Result<Snapshot<M>, String>
             rest.len()
         ));
     }
+    snapshot
+        .validate()
+        .map_err(|m| format!("corrupt FMU state: {m}"))?;
     Ok(snapshot)
 }

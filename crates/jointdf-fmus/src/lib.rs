@@ -7,6 +7,32 @@ pub mod pid;
 pub mod robot2r;
 pub mod vsc;
 
+/// Largest magnitude of a Real parameter the FMUs accept at initialisation (and on a
+/// retune). Beyond it the products in the equations (`m r^2`, `omega_n^2 e`, the kinetic
+/// energy, ...) overflow to infinity or NaN, which the step would only report later as a
+/// non-finite state without naming the parameter. Physical values in SI units are far
+/// below it (`Km = 1e8` is a very stiff joint).
+pub const MAX_PARAMETER: f64 = 1e15;
+
+/// Refuses a Real parameter of model `M` whose magnitude exceeds [`MAX_PARAMETER`],
+/// naming it.
+pub(crate) fn check_magnitudes<M: fmi2_export::Model>(model: &M) -> Result<(), String> {
+    use fmi2_export::{Causality, Value};
+    for var in M::variables() {
+        if let (Causality::Parameter, Value::Real(a)) = (var.causality, &var.value) {
+            let x = (a.get)(model);
+            if x.abs() > MAX_PARAMETER {
+                let name = var.name;
+                return Err(format!(
+                    "invalid parameter {name}: {name} = {x:e} is too large: |{name}| must be \
+                     <= {MAX_PARAMETER:e} (larger values overflow the equations)"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// One FMU of the project, for the build tool and the modelDescription tests.
 pub struct FmuSpec {
     pub model_identifier: &'static str,

@@ -16,6 +16,12 @@ pub struct PidFmu {
 }
 
 impl PidFmu {
+    /// The checks of initialization and retuning.
+    fn check(&self) -> Result<(), String> {
+        self.params.validate().map_err(|e| e.to_string())?;
+        crate::check_magnitudes(self)
+    }
+
     fn errors(&self) -> ErrorSignals {
         ErrorSignals::new(
             [self.reference[0], self.reference[1], 0.0],
@@ -138,17 +144,35 @@ impl Model for PidFmu {
     }
 
     fn initialize(&mut self, _start_time: f64) -> Result<(), String> {
-        self.params.validate().map_err(|e| e.to_string())?;
+        self.check()?;
         self.pid = Pid::default();
         Ok(())
     }
 
     fn retune(&mut self) -> Result<(), String> {
-        self.params.validate().map_err(|e| e.to_string())
+        self.check()
+    }
+
+    fn validate_restored(&self, initialized: bool) -> Result<(), String> {
+        if !self.pid.integral.is_finite() {
+            return Err(format!(
+                "the integral of the error is {}",
+                self.pid.integral
+            ));
+        }
+        if initialized { self.check() } else { Ok(()) }
     }
 
     fn do_step(&mut self, _t: f64, h: f64, _events: &mut Events) -> Result<StepOutcome, String> {
-        self.pid.advance(self.errors().e, h);
+        let e = self.errors().e;
+        let integral = self.pid.integral + e * h;
+        if !integral.is_finite() {
+            return Err(format!(
+                "the integral of the error overflows: {:e} + ({e:e}) * {h:e} is not finite",
+                self.pid.integral
+            ));
+        }
+        self.pid.advance(e, h);
         Ok(StepOutcome::Done)
     }
 }

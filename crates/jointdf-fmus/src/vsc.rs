@@ -18,6 +18,12 @@ impl Vsc {
     fn errors(&self) -> ErrorSignals {
         ErrorSignals::new(self.reference, self.measured)
     }
+
+    /// The checks of initialization and retuning.
+    fn check(&self) -> Result<(), String> {
+        self.params.validate().map_err(|e| e.to_string())?;
+        crate::check_magnitudes(self)
+    }
 }
 
 const INPUTS: &[&str] = &["q_ref", "dq_ref", "ddq_ref", "q", "dq", "ddq"];
@@ -76,11 +82,15 @@ impl Model for Vsc {
     }
 
     fn initialize(&mut self, _start_time: f64) -> Result<(), String> {
-        self.params.validate().map_err(|e| e.to_string())
+        self.check()
     }
 
     fn retune(&mut self) -> Result<(), String> {
-        self.params.validate().map_err(|e| e.to_string())
+        self.check()
+    }
+
+    fn validate_restored(&self, initialized: bool) -> Result<(), String> {
+        if initialized { self.check() } else { Ok(()) }
     }
 
     fn do_step(&mut self, _t: f64, _h: f64, _events: &mut Events) -> Result<StepOutcome, String> {

@@ -1,0 +1,257 @@
+//! Shared by the `proptest_*` tests (included with `mod proptest_common;`; built on its
+//! own it has no tests): one instance of a model driven through the generic `extern "C"`
+//! functions of `abi`, in-process, with the logger of `fmi-sys`, which forwards each
+//! message to the `log` crate with the instance name as target; the messages are
+//! recorded per instance.
+#![allow(dead_code, unsafe_code)]
+
+use std::collections::HashMap;
+use std::ffi::CString;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+pub use fmi_sys::fmi2 as sys;
+use fmi2_export::{Model, abi};
+
+pub const OK: u32 = sys::fmi2Status_fmi2OK;
+pub const DISCARD: u32 = sys::fmi2Status_fmi2Discard;
+pub const ERROR: u32 = sys::fmi2Status_fmi2Error;
+
+type Logs = HashMap<String, Vec<(log::Level, String)>>;
+static LOGS: Mutex<Option<Logs>> = Mutex::new(None);
+static COUNTER: AtomicUsize = AtomicUsize::new(0);
+
+struct Capture;
+impl log::Log for Capture {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, r: &log::Record) {
+        let mut logs = LOGS.lock().unwrap_or_else(|e| e.into_inner());
+        logs.get_or_insert_with(HashMap::new)
+            .entry(r.target().to_owned())
+            .or_default()
+            .push((r.level(), r.args().to_string()));
+    }
+    fn flush(&self) {}
+}
+static CAPTURE: Capture = Capture;
+
+/// Removes and returns the messages logged so far by instance `name`.
+pub fn take_logs(name: &str) -> Vec<(log::Level, String)> {
+    LOGS.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .as_mut()
+        .and_then(|l| l.remove(name))
+        .unwrap_or_default()
+}
+
+pub fn vr<M: Model>(name: &str) -> u32 {
+    M::variables()
+        .iter()
+        .position(|v| v.name == name)
+        .unwrap_or_else(|| panic!("{} has no variable {name}", M::info().model_identifier))
+        as u32
+}
+
+/// One instance; every call goes through the C ABI. Freed on drop.
+pub struct Fmu<M: Model> {
+    pub c: sys::fmi2Component,
+    pub name: String,
+    _cb: Box<sys::fmi2CallbackFunctions>,
+    _m: std::marker::PhantomData<M>,
+}
+
+/// Callbacks with the recording logger.
+pub fn callbacks() -> Box<sys::fmi2CallbackFunctions> {
+    let _ = log::set_logger(&CAPTURE);
+    log::set_max_level(log::LevelFilter::Trace);
+    Box::new(sys::fmi2CallbackFunctions {
+        logger: Some(sys::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    })
+}
+
+impl<M: Model> Fmu<M> {
+    pub fn new(tag: &str) -> Self {
+        let cb = callbacks();
+        let name = format!(
+            "{}-{tag}-{}",
+            M::info().model_identifier,
+            COUNTER.fetch_add(1, Ordering::Relaxed)
+        );
+        let n = CString::new(name.clone()).unwrap();
+        let guid = CString::new(fmi2_export::description::guid::<M>()).unwrap();
+        let c = unsafe {
+            abi::instantiate::<M>(n.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &*cb, 0, 0)
+        };
+        assert!(!c.is_null(), "instantiate failed: {:?}", take_logs(&name));
+        Fmu {
+            c,
+            name,
+            _cb: cb,
+            _m: std::marker::PhantomData,
+        }
+    }
+
+    /// The messages logged since the last call of `logs`.
+    pub fn logs(&self) -> Vec<(log::Level, String)> {
+        take_logs(&self.name)
+    }
+
+    /// Whether a panic was reported (a panic never unwinds into the importer: the ABI
+    /// turns it into fmi2Error with this message).
+    pub fn panicked(logs: &[(log::Level, String)]) -> bool {
+        logs.iter().any(|(_, m)| m.contains("panic"))
+    }
+
+    pub fn setup(&self, start: f64) -> u32 {
+        unsafe { abi::setup_experiment::<M>(self.c, 0, 0.0, start, 0, 0.0) }
+    }
+    pub fn enter_init(&self) -> u32 {
+        unsafe { abi::enter_initialization_mode::<M>(self.c) }
+    }
+    pub fn exit_init(&self) -> u32 {
+        unsafe { abi::exit_initialization_mode::<M>(self.c) }
+    }
+    /// setup at `start`, enter and exit initialization mode; the status of the exit.
+    pub fn init(&self, start: f64) -> u32 {
+        assert_eq!(self.setup(start), OK, "{:?}", self.logs());
+        assert_eq!(self.enter_init(), OK, "{:?}", self.logs());
+        self.exit_init()
+    }
+    pub fn terminate(&self) -> u32 {
+        unsafe { abi::terminate::<M>(self.c) }
+    }
+    pub fn reset(&self) -> u32 {
+        unsafe { abi::reset::<M>(self.c) }
+    }
+
+    pub fn set_real(&self, name: &str, v: f64) -> u32 {
+        let r = vr::<M>(name);
+        unsafe { abi::set_real::<M>(self.c, &r, 1, &v) }
+    }
+    pub fn set_reals(&self, vrs: &[u32], vs: &[f64]) -> u32 {
+        assert_eq!(vrs.len(), vs.len());
+        unsafe { abi::set_real::<M>(self.c, vrs.as_ptr(), vrs.len(), vs.as_ptr()) }
+    }
+    pub fn set_integer(&self, name: &str, v: i32) -> u32 {
+        let r = vr::<M>(name);
+        unsafe { abi::set_integer::<M>(self.c, &r, 1, &v) }
+    }
+    pub fn set_boolean(&self, name: &str, v: bool) -> u32 {
+        let r = vr::<M>(name);
+        let v = i32::from(v);
+        unsafe { abi::set_boolean::<M>(self.c, &r, 1, &v) }
+    }
+    pub fn get_real(&self, name: &str) -> Result<f64, u32> {
+        let r = vr::<M>(name);
+        let mut v = f64::NAN;
+        match unsafe { abi::get_real::<M>(self.c, &r, 1, &mut v) } {
+            OK => Ok(v),
+            s => Err(s),
+        }
+    }
+    pub fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> u32 {
+        assert_eq!(vrs.len(), out.len());
+        unsafe { abi::get_real::<M>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+    pub fn get_integers(&self, vrs: &[u32], out: &mut [i32]) -> u32 {
+        assert_eq!(vrs.len(), out.len());
+        unsafe { abi::get_integer::<M>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+    pub fn get_booleans(&self, vrs: &[u32], out: &mut [i32]) -> u32 {
+        assert_eq!(vrs.len(), out.len());
+        unsafe { abi::get_boolean::<M>(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+    pub fn step(&self, t: f64, h: f64) -> u32 {
+        unsafe { abi::do_step::<M>(self.c, t, h, 1) }
+    }
+    /// fmi2LastSuccessfulTime.
+    pub fn time(&self) -> Result<f64, u32> {
+        let mut v = f64::NAN;
+        match unsafe {
+            abi::get_real_status::<M>(self.c, sys::fmi2StatusKind_fmi2LastSuccessfulTime, &mut v)
+        } {
+            OK => Ok(v),
+            s => Err(s),
+        }
+    }
+
+    /// The instance's state, serialized.
+    pub fn state_bytes(&self) -> Vec<u8> {
+        let mut st: sys::fmi2FMUstate = std::ptr::null_mut();
+        let mut size = 0;
+        unsafe {
+            assert_eq!(abi::get_fmu_state::<M>(self.c, &mut st), OK);
+            assert_eq!(
+                abi::serialized_fmu_state_size::<M>(self.c, st, &mut size),
+                OK
+            );
+            let mut buf = vec![0u8; size];
+            assert_eq!(
+                abi::serialize_fmu_state::<M>(self.c, st, buf.as_mut_ptr().cast(), size),
+                OK
+            );
+            assert_eq!(abi::free_fmu_state::<M>(self.c, &mut st), OK);
+            buf
+        }
+    }
+
+    /// fmi2DeSerializeFMUstate into a new state, then fmi2SetFMUstate and fmi2FreeFMUstate;
+    /// the status of the deserialization (the state is only set when it is OK).
+    pub fn load_bytes(&self, bytes: &[u8]) -> u32 {
+        let mut st: sys::fmi2FMUstate = std::ptr::null_mut();
+        unsafe {
+            let s = abi::deserialize_fmu_state::<M>(
+                self.c,
+                bytes.as_ptr().cast(),
+                bytes.len(),
+                &mut st,
+            );
+            if s != OK {
+                assert!(st.is_null(), "a refused state was allocated");
+                return s;
+            }
+            assert_eq!(abi::set_fmu_state::<M>(self.c, st), OK, "{:?}", self.logs());
+            assert_eq!(abi::free_fmu_state::<M>(self.c, &mut st), OK);
+            OK
+        }
+    }
+}
+
+impl<M: Model> Drop for Fmu<M> {
+    fn drop(&mut self) {
+        unsafe { abi::free_instance::<M>(self.c) };
+        take_logs(&self.name);
+    }
+}
+
+/// Runs `f` on its own thread and fails if it does not return within `secs` seconds
+/// (a hang fails the test instead of stalling the suite).
+pub fn within<T: Send + 'static>(
+    secs: u64,
+    what: &str,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let handle = std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    match rx.recv_timeout(std::time::Duration::from_secs(secs)) {
+        Ok(v) => {
+            let _ = handle.join();
+            v
+        }
+        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => match handle.join() {
+            Err(p) => std::panic::resume_unwind(p),
+            Ok(()) => panic!("{what}: the thread ended without a result"),
+        },
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+            panic!("{what}: did not return within {secs} s")
+        }
+    }
+}
