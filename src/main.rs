@@ -1,7 +1,7 @@
 //! The `jointdf` command line (clap). Each subcommand is one function in its own module,
 //! `run(Args) -> Result<(), Failure>`: `simulate` (src/simulate_cli.rs), `study`
-//! (src/study.rs), `df` (src/df_cli.rs), `predict` (src/predict_cli.rs). A subcommand
-//! that is not built yet says so and exits with status 2.
+//! (src/study.rs), `df` (src/df_cli.rs), `predict` (src/predict_cli.rs), `sweep`
+//! (src/sweep.rs). A subcommand that is not built yet says so and exits with status 2.
 //!
 //! Exit status: 0 success, 1 a failed run (an FMU error, a missing FMU, a file that
 //! cannot be written), 2 a usage error (bad arguments, a malformed scenario, a command
@@ -16,6 +16,7 @@ mod df_cli;
 mod predict_cli;
 mod simulate_cli;
 mod study;
+mod sweep;
 
 /// Limit cycles of robots with nonlinear joints: FMI 2.0 FMUs, co-simulation and
 /// describing functions. The FMUs are built by: cargo run --release -p fmu-build
@@ -36,6 +37,9 @@ enum Command {
     Df(df_cli::Args),
     /// Limit-cycle predictions for one plant/controller pair
     Predict(predict_cli::Args),
+    /// A scenario over a grid of parameters, in parallel, resumable: DIR/sweep.csv
+    #[command(long_about = sweep::HELP)]
+    Sweep(sweep::Args),
 }
 
 /// A failed command: its one-line message and exit status.
@@ -77,6 +81,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => ("simulate", simulate_cli::run(args)),
         Command::Df(args) => ("df", df_cli::run(args)),
         Command::Predict(args) => ("predict", predict_cli::run(args)),
+        Command::Sweep(args) => ("sweep", sweep::run(args)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

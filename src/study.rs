@@ -315,9 +315,10 @@ pub struct CaseResult {
     pub seconds: f64,
 }
 
-fn bounds_for(case: &Case) -> Bounds {
-    match case.plant {
-        Plant::Flexible => Bounds::new(1e-6, 10.0, 1.0, 2000.0),
+/// The search box of the DF predictions for a plant (the study's and `jointdf sweep`'s).
+fn bounds_for(plant: &PlantDf) -> Bounds {
+    match plant {
+        PlantDf::Flexible { .. } => Bounds::new(1e-6, 10.0, 1.0, 2000.0),
         _ => Bounds::new(1e-4, 10.0, 0.05, 300.0),
     }
 }
@@ -497,10 +498,20 @@ fn predict(case: &Case, quick: bool) -> Result<Vec<Prediction>, String> {
     let mut p = case.robot_params();
     p.decoupled = true;
     let plant = PlantDf::from_robot(&p, case.joint - 1).map_err(|e| e.to_string())?;
+    predict_plant(&plant, &case.controller.df(), quick)
+}
+
+/// The limit cycles predicted for a decoupled plant under a controller, with the study's
+/// search box and seeding grid (also used by `jointdf sweep`).
+pub(crate) fn predict_plant(
+    plant: &PlantDf,
+    controller: &ControllerDf,
+    quick: bool,
+) -> Result<Vec<Prediction>, String> {
     // Numerical plant DFs (friction, backlash) cost a forced response per point: a
     // coarser seeding grid there keeps the study fast; closed forms get the full grid.
     let options = solve_options(quick || plant.is_numerical());
-    jointdf_df::predict_with(&case.controller.df(), &plant, bounds_for(case), &options)
+    jointdf_df::predict_with(controller, plant, bounds_for(plant), &options)
         .map_err(|e| e.to_string())
 }
 
@@ -605,7 +616,7 @@ pub struct Results {
     pub seconds: f64,
 }
 
-fn progress(total: usize, label: &str) -> indicatif::ProgressBar {
+pub(crate) fn progress(total: usize, label: &str) -> indicatif::ProgressBar {
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::new(total as u64)
     } else {
