@@ -648,6 +648,9 @@ struct Dense<const N: usize> {
 }
 
 impl<const N: usize> Dense<N> {
+    // Inlined into the step's event location (left to itself, the compiler stops inlining
+    // it once the integrator has several instantiations).
+    #[inline(always)]
     fn new(x: &[f64; N], x1: &[f64; N], h: f64, k: &[[f64; N]; 7]) -> Self {
         let mut r = [[0.0; N]; 5];
         for i in 0..N {

@@ -413,6 +413,49 @@ fn dynamics(c: &Consts, modes: &[JointMode; 2], x: &[f64; 8], tau: [f64; 2]) -> 
     Dyn { ddq, ddqm, hold }
 }
 
+/// The right-hand side for joints without modes (each rigid, `F = false`, or flexible,
+/// `F = true`): [`dynamics`] and the generic `Sys::rhs` with the mode dispatch
+/// resolved at compile time. The same floating-point operations in the same order, so
+/// bit-identical to the generic path (tested); it is the integrator's hot path for these
+/// joints, where the generic code spends more on dispatching the modes than on the
+/// arithmetic. (Joints with modes keep the generic path: specialising it for every pair
+/// of modes cut the instructions of the DF map by 3% but cost 3% of its time.)
+#[inline(always)]
+fn smooth_rhs<const F0: bool, const F1: bool>(
+    c: &Consts,
+    x: &[f64; 8],
+    tau: [f64; 2],
+    dx: &mut [f64; 8],
+) {
+    let flex = [F0, F1];
+    let q = [x[IQ], x[IQ + 1]];
+    let dq = [x[IDQ], x[IDQ + 1]];
+    let (a, bias) = c.mass_bias(q, dq);
+    let mut b = [-bias[0], -bias[1]];
+    for i in 0..2 {
+        b[i] += if flex[i] {
+            c.j[i].km * x[ID + i]
+        } else {
+            tau[i]
+        };
+    }
+    let det = a[0] * a[2] - a[1] * a[1];
+    dx[IQ] = x[IDQ];
+    dx[IQ + 1] = x[IDQ + 1];
+    dx[IDQ] = (a[2] * b[0] - a[1] * b[1]) / det;
+    dx[IDQ + 1] = (a[0] * b[1] - a[1] * b[0]) / det;
+    for i in 0..2 {
+        if flex[i] {
+            let jc = &c.j[i];
+            dx[ID + i] = x[IW + i] - x[IDQ + i];
+            dx[IW + i] = (tau[i] - jc.bm * x[IW + i] - jc.km * x[ID + i]) / jc.jm;
+        } else {
+            dx[ID + i] = 0.0;
+            dx[IW + i] = 0.0;
+        }
+    }
+}
+
 /// The ODE seen by the integrator for fixed modes and torques.
 struct Sys<'a> {
     c: &'a Consts,
@@ -421,6 +464,9 @@ struct Sys<'a> {
     nev: usize,
     norm_dim: usize,
     dyn_events: bool,
+    /// Both joints without modes: which are flexible (`Robot::advance` then integrates
+    /// the [`Smooth`] system).
+    smooth: Option<[bool; 2]>,
 }
 
 impl<'a> Sys<'a> {
@@ -435,6 +481,13 @@ impl<'a> Sys<'a> {
             )
         });
         let norm_dim = 4 + 2 * modes.iter().filter(|m| m.separate()).count();
+        let smooth = match modes {
+            [
+                JointMode::Rigid | JointMode::Flexible,
+                JointMode::Rigid | JointMode::Flexible,
+            ] => Some(modes.map(|m| m == JointMode::Flexible)),
+            _ => None,
+        };
         Sys {
             c,
             modes,
@@ -442,6 +495,7 @@ impl<'a> Sys<'a> {
             nev: if has_events { 4 } else { 0 },
             norm_dim,
             dyn_events,
+            smooth,
         }
     }
 }
@@ -502,6 +556,31 @@ impl OdeSystem<8> for Sys<'_> {
     }
 }
 
+/// A [`Sys`] whose joints have no modes, with the right-hand side [`smooth_rhs`] (rigid
+/// or flexible joint `i` as `Fi`): `Robot::advance` integrates it instead of the `Sys`,
+/// so that the integrator is compiled for it, without a dispatch per evaluation, and the
+/// generic path stays as it is. No events (joints without modes have none).
+struct Smooth<'s, 'a, const F0: bool, const F1: bool>(&'s Sys<'a>);
+
+impl<const F0: bool, const F1: bool> OdeSystem<8> for Smooth<'_, '_, F0, F1> {
+    #[inline]
+    fn rhs(&self, _t: f64, x: &[f64; 8], dx: &mut [f64; 8]) {
+        smooth_rhs::<F0, F1>(self.0.c, x, self.0.tau, dx);
+    }
+
+    fn n_events(&self) -> usize {
+        self.0.nev
+    }
+
+    fn events(&self, t: f64, x: &[f64; 8], g: &mut [f64; MAX_EVENTS]) {
+        self.0.events(t, x, g);
+    }
+
+    fn norm_dim(&self) -> usize {
+        self.0.norm_dim
+    }
+}
+
 /// The hybrid state: continuous state, modes, counters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct Hybrid {
@@ -516,6 +595,13 @@ struct Hybrid {
 }
 
 impl Hybrid {
+    /// Whether no joint has modes (all rigid or flexible): nothing to settle.
+    fn smooth_modes(&self) -> bool {
+        self.modes
+            .iter()
+            .all(|m| matches!(m, JointMode::Rigid | JointMode::Flexible))
+    }
+
     fn record(&mut self, t: f64, joint: usize, kind: JointEventKind) {
         self.last_event = Some(JointEvent { t, joint, kind });
     }
@@ -1036,9 +1122,26 @@ impl Robot {
         }
         loop {
             let sys = Sys::new(&c, self.hy.modes, tau);
-            let stop = self
-                .solver
-                .integrate(&sys, &mut self.t, &mut self.hy.x, t_end, &mut budget);
+            let (t, x, b) = (&mut self.t, &mut self.hy.x, &mut budget);
+            let stop = match sys.smooth {
+                Some([false, false]) => {
+                    self.solver
+                        .integrate(&Smooth::<false, false>(&sys), t, x, t_end, b)
+                }
+                Some([false, true]) => {
+                    self.solver
+                        .integrate(&Smooth::<false, true>(&sys), t, x, t_end, b)
+                }
+                Some([true, false]) => {
+                    self.solver
+                        .integrate(&Smooth::<true, false>(&sys), t, x, t_end, b)
+                }
+                Some([true, true]) => {
+                    self.solver
+                        .integrate(&Smooth::<true, true>(&sys), t, x, t_end, b)
+                }
+                None => self.solver.integrate(&sys, t, x, t_end, b),
+            };
             match stop {
                 StopReason::Reached => return Ok(()),
                 StopReason::Event { index, .. } => {
@@ -1082,33 +1185,43 @@ impl Robot {
     /// torques give non-finite accelerations and leave the rest valid.
     pub fn outputs(&self, tau: [f64; 2]) -> Outputs {
         let c = Consts::new(&self.params);
+        // Joints without modes (rigid, flexible) have nothing to settle: no copy then.
+        if self.hy.smooth_modes() {
+            return outputs_of(&c, &self.hy, tau);
+        }
         let mut hy = self.hy.clone();
         if tau.iter().all(|v| v.is_finite()) {
             hy.settle(&c, tau, self.t);
         }
-        let d = dynamics(&c, &hy.modes, &hy.x, tau);
-        let x = &hy.x;
-        let q = [x[IQ], x[IQ + 1]];
-        let dq = [x[IDQ], x[IDQ + 1]];
-        let mut qm = q;
-        let mut dqm = dq;
-        for i in 0..2 {
-            if c.j[i].model.has_separate_motor() {
-                qm[i] = q[i] + x[ID + i];
-                if hy.modes[i].separate() {
-                    dqm[i] = x[IW + i];
-                }
+        outputs_of(&c, &hy, tau)
+    }
+}
+
+/// The outputs of the arm in the settled hybrid state `hy` for the torques `tau`.
+#[inline]
+fn outputs_of(c: &Consts, hy: &Hybrid, tau: [f64; 2]) -> Outputs {
+    let d = dynamics(c, &hy.modes, &hy.x, tau);
+    let x = &hy.x;
+    let q = [x[IQ], x[IQ + 1]];
+    let dq = [x[IDQ], x[IDQ + 1]];
+    let mut qm = q;
+    let mut dqm = dq;
+    for i in 0..2 {
+        if c.j[i].model.has_separate_motor() {
+            qm[i] = q[i] + x[ID + i];
+            if hy.modes[i].separate() {
+                dqm[i] = x[IW + i];
             }
         }
-        Outputs {
-            q,
-            dq,
-            ddq: d.ddq,
-            qm,
-            dqm,
-            energy: energy(&c, &hy),
-            impacts: hy.impacts.map(|n| i32::try_from(n).unwrap_or(i32::MAX)),
-        }
+    }
+    Outputs {
+        q,
+        dq,
+        ddq: d.ddq,
+        qm,
+        dqm,
+        energy: energy(c, hy),
+        impacts: hy.impacts.map(|n| i32::try_from(n).unwrap_or(i32::MAX)),
     }
 }
 
@@ -1132,4 +1245,101 @@ fn energy(c: &Consts, hy: &Hybrid) -> f64 {
         }
     }
     e + c.potential([x[IQ], x[IQ + 1]])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fast path of `Sys::rhs` (joints without modes) is bit-identical to the generic
+    /// one, for every pair of rigid and flexible joints, coupled and decoupled, with and
+    /// without gravity, over many states (zeros and signed zeros included); joints with
+    /// modes take the generic path.
+    #[test]
+    fn smooth_rhs_is_bit_identical_to_the_generic_rhs() {
+        use JointMode::*;
+        let modes_of = |m: JointModel| match m {
+            JointModel::Rigid => vec![Rigid],
+            JointModel::Friction => vec![SlidingPos, SlidingNeg, Stuck],
+            JointModel::Backlash => vec![Free, ContactPos, ContactNeg],
+            JointModel::Flexible => vec![Flexible],
+        };
+        let models = [
+            JointModel::Rigid,
+            JointModel::Friction,
+            JointModel::Backlash,
+            JointModel::Flexible,
+        ];
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut fast_pairs = 0;
+        for m0 in models {
+            for m1 in models {
+                for (decoupled, g) in [(false, 0.0), (true, 0.0), (false, 9.81)] {
+                    let mut p = RobotParams::default();
+                    p.joints[0].model = m0;
+                    p.joints[1].model = m1;
+                    p.decoupled = decoupled;
+                    p.g = g;
+                    let c = Consts::new(&p);
+                    for &mode0 in &modes_of(m0) {
+                        for &mode1 in &modes_of(m1) {
+                            let probe = Sys::new(&c, [mode0, mode1], [0.0; 2]);
+                            let smooth = |m| matches!(m, Rigid | Flexible);
+                            assert_eq!(probe.smooth.is_some(), smooth(mode0) && smooth(mode1));
+                            if probe.smooth.is_none() {
+                                continue;
+                            }
+                            fast_pairs += 1;
+                            for n in 0..500 {
+                                let tau = if n % 50 == 0 {
+                                    [0.0, -0.0]
+                                } else {
+                                    [10.0 * next(), 10.0 * next()]
+                                };
+                                let sys = Sys::new(&c, [mode0, mode1], tau);
+                                let x: [f64; 8] = std::array::from_fn(|i| {
+                                    if n % 50 == 1 {
+                                        -0.0
+                                    } else if i < 2 {
+                                        3.0 * next()
+                                    } else {
+                                        20.0 * next() * next()
+                                    }
+                                });
+                                let (mut fast, mut generic) = ([0.0; 8], [0.0; 8]);
+                                match sys.smooth {
+                                    Some([false, false]) => {
+                                        Smooth::<false, false>(&sys).rhs(0.0, &x, &mut fast)
+                                    }
+                                    Some([false, true]) => {
+                                        Smooth::<false, true>(&sys).rhs(0.0, &x, &mut fast)
+                                    }
+                                    Some([true, false]) => {
+                                        Smooth::<true, false>(&sys).rhs(0.0, &x, &mut fast)
+                                    }
+                                    Some([true, true]) => {
+                                        Smooth::<true, true>(&sys).rhs(0.0, &x, &mut fast)
+                                    }
+                                    None => unreachable!(),
+                                }
+                                sys.rhs(0.0, &x, &mut generic);
+                                assert_eq!(
+                                    fast.map(f64::to_bits),
+                                    generic.map(f64::to_bits),
+                                    "{mode0:?}/{mode1:?} decoupled {decoupled} g {g} at {x:?}"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(fast_pairs, 4 * 3, "rigid/flexible pairs x 3 plants");
+    }
 }
