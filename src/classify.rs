@@ -168,6 +168,16 @@ pub fn classify_with_torque(e: &[f64], tau: Option<&[f64]>, dt: f64, s: &Setting
             period_spread: 0.0,
         };
     }
+    if spread(tail) <= s.rest_tolerance {
+        // At rest, but the torque still changes: it will move again.
+        return Behaviour {
+            class: Class::Irregular,
+            amplitude: 0.0,
+            frequency: 0.0,
+            offset,
+            period_spread: 0.0,
+        };
+    }
     let half = win.len() / 2;
     let (a1, a2) = (spread(&win[..half]) / 2.0, spread(&win[half..]) / 2.0);
     let level = mean(win);
@@ -208,8 +218,23 @@ pub fn classify_with_torque(e: &[f64], tau: Option<&[f64]>, dt: f64, s: &Setting
         };
     }
     if !oscillating {
-        // Moving, neither settling nor repeating within the window: e.g. stick-slip
-        // slower than the window.
+        // Not repeating within the window. A monotone approach (it crosses its mean at
+        // most once) comes to rest, however slowly; a motion that turns back and forth
+        // without enough periods to call it a cycle (stick-slip slower than the window)
+        // is irregular.
+        let downs = win
+            .windows(2)
+            .filter(|w| w[0] >= level && w[1] < level)
+            .count();
+        if ups.len() + downs <= 1 {
+            return Behaviour {
+                class: Class::Converged,
+                amplitude: 0.0,
+                frequency: 0.0,
+                offset,
+                period_spread: 0.0,
+            };
+        }
         return Behaviour {
             class: Class::Irregular,
             amplitude,
@@ -312,6 +337,23 @@ mod tests {
         let b = classify_with_torque(&e, Some(&tau), dt, &Settings::default());
         assert_eq!(b.class, Class::Converged);
         assert!((b.offset - 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_slow_monotone_approach_converges_and_slow_stick_slip_is_irregular() {
+        let dt = 1e-3;
+        // Overdamped and slow: 10 % closer per second, never crossing zero.
+        let e = sample(|t| 0.3 * (-0.05 * t).exp(), 10.0, dt);
+        assert_eq!(
+            classify(&e, dt, &Settings::default()).class,
+            Class::Converged
+        );
+        // Back and forth twice in the window: not a cycle yet, not at rest.
+        let e = sample(|t| 0.1 * (0.8 * t).sin(), 20.0, dt);
+        assert_eq!(
+            classify(&e, dt, &Settings::default()).class,
+            Class::Irregular
+        );
     }
 
     #[test]
