@@ -12,23 +12,8 @@ use std::process::Command;
 
 use jointdf::harness::{self, Error, Fmus, RunOptions, Scenario};
 
-fn fmu_dir() -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let dir = match (
-        std::env::var_os("JOINTDF_FMU_DIR"),
-        std::env::var_os("CARGO_TARGET_DIR"),
-    ) {
-        (Some(dir), _) => PathBuf::from(dir),
-        (None, Some(target)) => root.join(target).join("fmu"),
-        (None, None) => root.join("target/fmu"),
-    };
-    assert!(
-        dir.join("Robot2R.fmu").is_file(),
-        "{} has no Robot2R.fmu: build the FMUs first with `cargo run --release -p fmu-build`",
-        dir.display()
-    );
-    dir
-}
+mod common;
+use common::fmu_dir;
 
 fn scenarios() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios")

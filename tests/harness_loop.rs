@@ -7,27 +7,10 @@
 //! The FMUs are built by `cargo run --release -p fmu-build` (scripts/test.sh does it
 //! first) into `$CARGO_TARGET_DIR/fmu` or `target/fmu`; `JOINTDF_FMU_DIR` overrides.
 
-use std::path::PathBuf;
-
 use jointdf::harness::{self, Fmus, Joint, LoopMode, RunOptions, Scenario, Value};
 
-fn fmu_dir() -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let dir = match (
-        std::env::var_os("JOINTDF_FMU_DIR"),
-        std::env::var_os("CARGO_TARGET_DIR"),
-    ) {
-        (Some(dir), _) => PathBuf::from(dir),
-        (None, Some(target)) => root.join(target).join("fmu"),
-        (None, None) => root.join("target/fmu"),
-    };
-    assert!(
-        dir.join("Robot2R.fmu").is_file(),
-        "{} has no Robot2R.fmu: build the FMUs first with `cargo run --release -p fmu-build`",
-        dir.display()
-    );
-    dir
-}
+mod common;
+use common::fmu_dir;
 
 const K: f64 = 10.0;
 const TAU_MAX: f64 = 10.0;

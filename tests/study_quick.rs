@@ -2,19 +2,13 @@
 //! `cargo run --release -p fmu-build` first): what the physics guarantees, and the keys
 //! of INTERFACE.md's results.json.
 
-use std::path::PathBuf;
 use std::process::Command;
 
-fn fmu_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu")
-}
+mod common;
+use common::fmu_dir;
 
 #[test]
 fn quick_study_reproduces_what_the_physics_guarantees() {
-    assert!(
-        fmu_dir().join("Robot2R.fmu").exists(),
-        "build the FMUs first with `cargo run --release -p fmu-build`"
-    );
     let out = std::env::temp_dir().join(format!("jointdf-study-quick-{}", std::process::id()));
     let status = Command::new(env!("CARGO_BIN_EXE_jointdf"))
         .args(["study", "--quick", "--out"])

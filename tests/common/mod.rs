@@ -1,0 +1,23 @@
+//! Helpers shared by the root package's integration tests.
+
+use std::path::PathBuf;
+
+/// The directory of the packed FMUs (`$JOINTDF_FMU_DIR`, else `$CARGO_TARGET_DIR/fmu`, else
+/// `target/fmu`), asserted to hold them: the test script builds them before the tests.
+pub fn fmu_dir() -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let dir = match (
+        std::env::var_os("JOINTDF_FMU_DIR"),
+        std::env::var_os("CARGO_TARGET_DIR"),
+    ) {
+        (Some(dir), _) => PathBuf::from(dir),
+        (None, Some(target)) => root.join(target).join("fmu"),
+        (None, None) => root.join("target/fmu"),
+    };
+    assert!(
+        dir.join("Robot2R.fmu").is_file(),
+        "{} has no Robot2R.fmu: build the FMUs first with `cargo run --release -p fmu-build`",
+        dir.display()
+    );
+    dir
+}
