@@ -131,6 +131,14 @@ pub fn classify_with_torque(e: &[f64], tau: Option<&[f64]>, dt: f64, s: &Setting
     let n = e.len();
     let start = ((1.0 - s.window) * n as f64) as usize;
     let win = &e[start.min(n)..];
+    // At rest (or settling towards it) with static error `offset`.
+    let converged = |offset: f64| Behaviour {
+        class: Class::Converged,
+        amplitude: 0.0,
+        frequency: 0.0,
+        offset,
+        period_spread: 0.0,
+    };
     let diverging = |amplitude: f64, frequency: f64| Behaviour {
         class: Class::Diverging,
         amplitude,
@@ -160,13 +168,7 @@ pub fn classify_with_torque(e: &[f64], tau: Option<&[f64]>, dt: f64, s: &Setting
         spread(u_tail) <= 1e-6 * scale + 1e-12
     });
     if spread(tail) <= s.rest_tolerance && torque_settled {
-        return Behaviour {
-            class: Class::Converged,
-            amplitude: 0.0,
-            frequency: 0.0,
-            offset,
-            period_spread: 0.0,
-        };
+        return converged(offset);
     }
     if spread(tail) <= s.rest_tolerance {
         // At rest, but the torque still changes: it will move again.
@@ -209,13 +211,7 @@ pub fn classify_with_torque(e: &[f64], tau: Option<&[f64]>, dt: f64, s: &Setting
     }
     if a2 < a1 * (1.0 - s.growth) {
         // Decaying (or a monotone creep): it comes to rest.
-        return Behaviour {
-            class: Class::Converged,
-            amplitude: 0.0,
-            frequency: 0.0,
-            offset,
-            period_spread: 0.0,
-        };
+        return converged(offset);
     }
     if !oscillating {
         // Not repeating within the window. A monotone approach (it crosses its mean at
@@ -227,13 +223,7 @@ pub fn classify_with_torque(e: &[f64], tau: Option<&[f64]>, dt: f64, s: &Setting
             .filter(|w| w[0] >= level && w[1] < level)
             .count();
         if ups.len() + downs <= 1 {
-            return Behaviour {
-                class: Class::Converged,
-                amplitude: 0.0,
-                frequency: 0.0,
-                offset,
-                period_spread: 0.0,
-            };
+            return converged(offset);
         }
         return Behaviour {
             class: Class::Irregular,
