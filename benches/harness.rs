@@ -273,12 +273,16 @@ fn main() {
         return;
     };
     let script = repo().join("benches/harness_fmpy.py");
+    // fmpy extracts into Python's temporary directory ($TMPDIR): give it the directory
+    // the harness unzips into, so that both write and delete on the same file system
+    let unzip_root = harness::fmu::unzip_roots().remove(0);
     let (mut py_loop, mut py_total) = (f64::INFINITY, f64::INFINITY);
     let (mut py_q1, mut py_q2) = (f64::NAN, f64::NAN);
     let mut py_process = Duration::MAX;
     for _ in 0..FMPY_REPEAT {
         let spawned = Instant::now();
         let out = Command::new(&py)
+            .env("TMPDIR", &unzip_root)
             .arg(&script)
             .arg(&dir)
             .args([STOP.to_string(), STEP.to_string()])
@@ -314,10 +318,11 @@ fn main() {
         py_loop / h_us
     );
     println!(
-        "  speedup, end to end     {:8.1}x        (harness {:.3} s incl. unzipping, fmpy {:.3} s incl. extracting)",
+        "  speedup, end to end     {:8.1}x        (harness {:.4} s incl. unzipping, fmpy {:.3} s incl. extracting; both into {})",
         py_total / end_to_end.as_secs_f64(),
         end_to_end.as_secs_f64(),
-        py_total
+        py_total,
+        unzip_root.display()
     );
     println!(
         "  same trajectory: |delta q1| = {:e}, |delta q2| = {:e}",

@@ -154,3 +154,107 @@ fn a_missing_fmu_is_reported_in_the_order_robot_joint1_joint2() {
         );
     }
 }
+
+/// The roots given, one that does not exist first: the archive is unzipped into the
+/// next, and its files are deleted when the FMU is dropped.
+#[test]
+fn unzips_into_the_first_root_that_takes_the_archive() {
+    let base = std::env::temp_dir().join(format!("jointdf-roots-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    std::fs::create_dir_all(base.join("b")).unwrap();
+    let roots = vec![base.join("a (missing)"), base.join("b")];
+    let fmu = Fmu::load_in(&fmu_dir().join("VSC.fmu"), &roots).unwrap();
+    let unzipped = fmu.unzipped_dir().to_owned();
+    assert_eq!(unzipped.parent(), Some(roots[1].as_path()));
+    assert!(unzipped.join("binaries").is_dir());
+    assert!(unzipped.join("modelDescription.xml").is_file());
+    // usable: an instance from there runs
+    let mut slave = fmu.instantiate("from root b".into()).unwrap();
+    slave.enter_initialization_mode(0.0).unwrap();
+    slave.exit_initialization_mode(0.0).unwrap();
+    slave.do_step(0.0, 1e-3).unwrap();
+    drop(slave);
+    drop(fmu);
+    assert!(!unzipped.exists(), "{} left behind", unzipped.display());
+    // no root takes it: one line saying where it tried last
+    let err = Fmu::load_in(&fmu_dir().join("VSC.fmu"), &roots[..1])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("unzipping into") && err.contains("a (missing)"),
+        "{err}"
+    );
+    assert!(!err.contains('\n'), "{err}");
+    std::fs::remove_dir_all(&base).unwrap();
+}
+
+/// The default roots: RAM-backed first where there is one, and whatever the root, a run
+/// from there gives the same trajectory as from the system's temporary directory.
+#[test]
+fn default_roots_give_the_same_run_as_the_temporary_directory() {
+    let roots = jointdf::harness::fmu::unzip_roots();
+    assert_eq!(roots.last(), Some(&std::env::temp_dir()));
+    if std::env::var_os("TMPDIR").is_none() && Path::new("/dev/shm").is_dir() {
+        assert!(roots.contains(&PathBuf::from("/dev/shm")), "{roots:?}");
+    }
+    let sc = Scenario {
+        stop_time: 0.05,
+        step: 1e-3,
+        joints: [Joint::vsc(1), Joint::vsc(2)],
+        ..Scenario::default()
+    };
+    let ram = Fmus::new(fmu_dir());
+    let disk = Fmus::new(fmu_dir()).unzip_roots(vec![std::env::temp_dir()]);
+    let a = harness::run_with(&ram, &sc, &RunOptions::default()).unwrap();
+    let b = harness::run_with(&disk, &sc, &RunOptions::default()).unwrap();
+    assert_eq!(a.joints, b.joints);
+    assert_eq!(
+        disk.get("VSC").unwrap().unzipped_dir().parent(),
+        Some(std::env::temp_dir().as_path())
+    );
+    assert_eq!(
+        ram.get("VSC").unwrap().unzipped_dir().parent(),
+        Some(roots[0].as_path())
+    );
+}
+
+/// An archive too large for RAM (over RAM_UNZIP_LIMIT unzipped) skips /dev/shm.
+#[test]
+fn large_archives_are_not_unzipped_into_ram() {
+    let shm = PathBuf::from("/dev/shm");
+    if !shm.is_dir() {
+        eprintln!("no /dev/shm: nothing to check");
+        return;
+    }
+    use std::io::Write;
+    let dir = dir_with("large", &[]);
+    let big = dir.join("VSC.fmu");
+    // VSC.fmu plus a resource of RAM_UNZIP_LIMIT + 1 zero bytes (deflated: small)
+    let mut src =
+        zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("VSC.fmu")).unwrap()).unwrap();
+    let mut out = zip::ZipWriter::new(std::fs::File::create(&big).unwrap());
+    for i in 0..src.len() {
+        out.raw_copy_file(src.by_index(i).unwrap()).unwrap();
+    }
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .large_file(false);
+    out.start_file("resources/zeros.bin", opts).unwrap();
+    let chunk = vec![0u8; 1 << 20];
+    let limit = jointdf::harness::fmu::RAM_UNZIP_LIMIT as usize;
+    for _ in 0..limit / chunk.len() {
+        out.write_all(&chunk).unwrap();
+    }
+    out.write_all(&[0]).unwrap();
+    out.finish().unwrap();
+    let tmp = dir.join("disk");
+    std::fs::create_dir_all(&tmp).unwrap();
+    let fmu = Fmu::load_in(&big, &[shm.clone(), tmp.clone()]).unwrap();
+    assert_eq!(fmu.unzipped_dir().parent(), Some(tmp.as_path()));
+    drop(fmu);
+    // the original (small) one goes to /dev/shm
+    let small = Fmu::load_in(&fmu_dir().join("VSC.fmu"), &[shm.clone(), tmp]).unwrap();
+    assert_eq!(small.unzipped_dir().parent(), Some(shm.as_path()));
+    drop(small);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,7 +1,8 @@
 //! Loading an .fmu once and instantiating it many times.
 //!
-//! [`Fmu::load`] unzips the archive (the `fmi` crate extracts it into a temporary
-//! directory that lives as long as the [`Fmu`]) and reads its modelDescription into a
+//! [`Fmu::load`] unzips the archive into a private temporary directory that lives as
+//! long as the [`Fmu`] (RAM-backed where there is one: [`unzip_roots`]), hands it to
+//! the `fmi` crate's importer and reads its modelDescription into a
 //! name -> (value reference, type, causality) table and the output dependencies of the
 //! ModelStructure. An [`Fmu`] is `Send + Sync`: share one (an `Arc`, or [`super::Fmus`])
 //! between threads; each run creates its own [`Slave`]s (an FMI instance is not `Sync`),
@@ -54,6 +55,103 @@ pub struct Var {
     pub variability: Variability,
 }
 
+/// Archives larger than this (unzipped) are not unzipped into RAM-backed directories
+/// (`/dev/shm` is 64 MiB in a default Docker container).
+pub const RAM_UNZIP_LIMIT: u128 = 32 << 20;
+
+/// The directories [`Fmu::load`] unzips into, in order of preference: `$TMPDIR` alone
+/// if it is set (the user's choice); else the RAM-backed `$XDG_RUNTIME_DIR` and
+/// `/dev/shm` where they exist, then the system's temporary directory. Unzipping into
+/// RAM and deleting from it is ~1 ms faster per run than on a disk file system (ext4
+/// with `discard` here); a RAM directory that does not take the archive (full, not
+/// writable) or from which the library does not load (mounted `noexec`) is skipped
+/// for the next root, the latter for the rest of the process.
+pub fn unzip_roots() -> Vec<PathBuf> {
+    roots_from(
+        std::env::var_os("TMPDIR"),
+        std::env::var_os("XDG_RUNTIME_DIR"),
+        Path::new(SHM).is_dir(),
+    )
+}
+
+const SHM: &str = "/dev/shm";
+
+fn roots_from(
+    tmpdir: Option<std::ffi::OsString>,
+    runtime_dir: Option<std::ffi::OsString>,
+    shm: bool,
+) -> Vec<PathBuf> {
+    let mut roots = Vec::new();
+    if tmpdir.as_ref().is_none_or(|t| t.is_empty()) {
+        // XDG: an absolute path, owned by the user (a relative one is to be ignored)
+        roots.extend(
+            runtime_dir
+                .map(PathBuf::from)
+                .filter(|d| d.is_absolute() && d.is_dir()),
+        );
+        if shm {
+            roots.push(PathBuf::from(SHM));
+        }
+    }
+    roots.push(std::env::temp_dir());
+    roots.dedup();
+    roots
+}
+
+/// Whether `root` is one of the RAM-backed directories [`unzip_roots`] prefers.
+fn is_ram_root(root: &Path) -> bool {
+    root == Path::new(SHM) || std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| root == d)
+}
+
+/// Roots that took an archive from which the library then did not load.
+static FAILED_ROOTS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn failed_roots() -> Vec<PathBuf> {
+    FAILED_ROOTS
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .clone()
+}
+
+/// Unzips `archive` into a new private directory under `root` (deleted when dropped;
+/// also if unzipping fails half-way).
+fn unzip_into(
+    archive: &mut zip::ZipArchive<std::io::Cursor<&[u8]>>,
+    root: &Path,
+) -> Result<tempfile::TempDir, String> {
+    let dir = tempfile::Builder::new()
+        .prefix("jointdf-fmu-")
+        .tempdir_in(root)
+        .map_err(|e| e.to_string())?;
+    archive.extract(dir.path()).map_err(|e| e.to_string())?;
+    Ok(dir)
+}
+
+/// The `fmi` crate's import of an unzipped archive, and its modelDescription's text.
+fn read_import(dir: tempfile::TempDir) -> Result<(Fmi2Import, String), String> {
+    let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml"))
+        .map_err(|e| format!("modelDescription.xml: {e}"))?;
+    let import = Fmi2Import::new(dir, &xml).map_err(|e| e.to_string())?;
+    Ok((import, xml))
+}
+
+/// The Co-Simulation model identifier of an FMI 2.0 modelDescription.
+fn model_identifier(import: &Fmi2Import) -> Result<String, String> {
+    let md = import.model_description();
+    if md.fmi_version != "2.0" {
+        return Err(format!(
+            "fmiVersion {} (the harness imports FMI 2.0)",
+            md.fmi_version
+        ));
+    }
+    Ok(md
+        .co_simulation
+        .as_ref()
+        .ok_or("no CoSimulation interface")?
+        .model_identifier
+        .clone())
+}
+
 /// A loaded .fmu: the unzipped archive and its interface.
 pub struct Fmu {
     pub path: PathBuf,
@@ -88,32 +186,68 @@ impl Fmu {
     /// Unzips and reads `path`, and loads its shared library (ahead of
     /// [`Fmu::instantiate`], which reports a library that does not load).
     pub fn load(path: &Path) -> Result<Self, Error> {
+        Self::load_in(path, &unzip_roots())
+    }
+
+    /// [`Fmu::load`], unzipping into the first of `roots` that takes the archive and
+    /// from which its library loads (see [`unzip_roots`]); if the library loads from
+    /// none, the archive stays unzipped in the last root that took it and
+    /// [`Fmu::instantiate`] reports why.
+    pub fn load_in(path: &Path, roots: &[PathBuf]) -> Result<Self, Error> {
         if !path.is_file() {
             return Err(Error::MissingFmu {
                 path: path.to_owned(),
             });
         }
-        let import: Fmi2Import = fmi::import::from_path(path).map_err(|e| Error::Import {
-            path: path.to_owned(),
-            message: e.to_string(),
-        })?;
-        let md = import.model_description();
         let bad = |message: String| Error::Import {
             path: path.to_owned(),
             message,
         };
-        if md.fmi_version != "2.0" {
-            return Err(bad(format!(
-                "fmiVersion {} (the harness imports FMI 2.0)",
-                md.fmi_version
-            )));
+        let bytes = std::fs::read(path).map_err(|e| bad(e.to_string()))?;
+        let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes.as_slice()))
+            .map_err(|e| bad(e.to_string()))?;
+        let size = archive.decompressed_size().unwrap_or(u128::MAX);
+        let usable: Vec<&PathBuf> = roots
+            .iter()
+            .filter(|r| size <= RAM_UNZIP_LIMIT || !is_ram_root(r))
+            .filter(|r| !failed_roots().contains(r))
+            .collect();
+        let mut last_error = String::from("no directory to unzip into");
+        let mut unzipped = None;
+        // roots that took the archive but from which its library did not load
+        let mut no_library: Vec<PathBuf> = Vec::new();
+        for root in usable {
+            let dir = match unzip_into(&mut archive, root) {
+                Ok(dir) => dir,
+                Err(e) => {
+                    last_error = format!("unzipping into {}: {e}", root.display());
+                    continue;
+                }
+            };
+            let (import, xml) = read_import(dir).map_err(&bad)?;
+            let id = model_identifier(&import).map_err(&bad)?;
+            match import.binding(&id) {
+                Ok(library) => {
+                    // the library loads from here but did not from an earlier root
+                    // (a file system mounted noexec): skip those from now on
+                    FAILED_ROOTS
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .append(&mut no_library);
+                    unzipped = Some((import, xml, Some(library)));
+                    break;
+                }
+                Err(_) => {
+                    no_library.push(root.clone());
+                    unzipped = Some((import, xml, None));
+                }
+            }
         }
-        let model_identifier = md
-            .co_simulation
-            .as_ref()
-            .ok_or_else(|| bad("no CoSimulation interface".into()))?
-            .model_identifier
-            .clone();
+        let Some((import, xml, library)) = unzipped else {
+            return Err(bad(last_error));
+        };
+        let md = import.model_description();
+        let model_identifier = model_identifier(&import).map_err(bad)?;
         let vars: Vec<Var> = md
             .model_variables
             .variables
@@ -140,8 +274,6 @@ impl Fmu {
 
         // fmi-schema reads a missing `dependencies` attribute as an empty list, which
         // would hide a dependency: look at the XML itself for which ones are missing.
-        let xml = std::fs::read_to_string(import.archive_path().join("modelDescription.xml"))
-            .unwrap_or_default();
         let declared = outputs_with_declared_dependencies(&xml);
         let inputs: Vec<String> = vars
             .iter()
@@ -172,7 +304,6 @@ impl Fmu {
             };
             deps.insert(out.name.clone(), list);
         }
-        let library = import.binding(&model_identifier).ok();
         Ok(Fmu {
             path: path.to_owned(),
             model_identifier,
@@ -182,6 +313,11 @@ impl Fmu {
             by_name,
             deps,
         })
+    }
+
+    /// The directory the archive is unzipped into (deleted when the [`Fmu`] is dropped).
+    pub fn unzipped_dir(&self) -> &Path {
+        self.import.archive_path()
     }
 
     /// The variable called `name`.
@@ -416,5 +552,35 @@ mod tests {
         </Outputs><InitialUnknowns><Unknown index="9"/></InitialUnknowns>"#;
         assert_eq!(outputs_with_declared_dependencies(xml), Some(vec![3, 7]));
         assert_eq!(outputs_with_declared_dependencies("<x/>"), None);
+    }
+
+    #[test]
+    fn unzip_roots_prefer_ram_unless_tmpdir_is_set() {
+        let tmp = std::env::temp_dir();
+        let here = std::env::current_dir().unwrap();
+        let shm = PathBuf::from(SHM);
+        // $TMPDIR set: the user's choice alone (std::env::temp_dir() is $TMPDIR then)
+        assert_eq!(roots_from(Some("/x".into()), None, true), vec![tmp.clone()]);
+        assert_eq!(
+            roots_from(Some("/x".into()), Some(here.clone().into()), true),
+            vec![tmp.clone()]
+        );
+        // unset (or empty): the runtime dir if it is an absolute directory, /dev/shm
+        assert_eq!(roots_from(None, None, true), vec![shm.clone(), tmp.clone()]);
+        assert_eq!(roots_from(Some("".into()), None, false), vec![tmp.clone()]);
+        assert_eq!(
+            roots_from(None, Some(here.clone().into()), true),
+            vec![here.clone(), shm.clone(), tmp.clone()]
+        );
+        assert_eq!(
+            roots_from(None, Some("relative/dir".into()), false),
+            vec![tmp.clone()]
+        );
+        assert_eq!(
+            roots_from(None, Some(here.join("no such dir").into()), true),
+            vec![shm, tmp.clone()]
+        );
+        // the same directory twice is tried once
+        assert_eq!(roots_from(None, Some(tmp.clone().into()), false), vec![tmp]);
     }
 }

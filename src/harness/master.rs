@@ -23,6 +23,8 @@ use super::{ControllerKind, Error, LoopMode, Master, Scenario, Value, fmulog};
 #[derive(Debug)]
 pub struct Fmus {
     dir: PathBuf,
+    /// Where to unzip; `None`: [`super::fmu::unzip_roots`] at each load.
+    unzip_roots: Option<Vec<PathBuf>>,
     slots: Mutex<HashMap<String, Slot>>,
 }
 
@@ -40,8 +42,16 @@ impl Fmus {
     pub fn new(dir: impl Into<PathBuf>) -> Self {
         Fmus {
             dir: dir.into(),
+            unzip_roots: None,
             slots: Mutex::new(HashMap::new()),
         }
+    }
+
+    /// The same, unzipping into the first of `roots` that works ([`Fmu::load_in`])
+    /// instead of the default [`super::fmu::unzip_roots`].
+    pub fn unzip_roots(mut self, roots: Vec<PathBuf>) -> Self {
+        self.unzip_roots = Some(roots);
+        self
     }
 
     pub fn dir(&self) -> &Path {
@@ -77,9 +87,11 @@ impl Fmus {
         if let Some(fmu) = fmu.as_ref() {
             return Ok(fmu.clone());
         }
-        let loaded = Arc::new(Fmu::load(
-            &self.dir.join(format!("{model_identifier}.fmu")),
-        )?);
+        let path = self.dir.join(format!("{model_identifier}.fmu"));
+        let loaded = Arc::new(match &self.unzip_roots {
+            Some(roots) => Fmu::load_in(&path, roots)?,
+            None => Fmu::load(&path)?,
+        });
         *fmu = Some(loaded.clone());
         Ok(loaded)
     }
