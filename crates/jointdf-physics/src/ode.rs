@@ -214,8 +214,8 @@ pub struct Dopri5<const N: usize> {
 /// (compared by bits): when the same argument comes back, the result is returned without
 /// calling the function again, with the same bits. A cache, not state: it compares equal
 /// to any other and is not serialized. Used for `err_old.powf(BETA)` here (short
-/// communication steps keep the error at its floor `1e-4` step after step: every step of
-/// a rigid arm at 1 ms) and for `sin_cos(q2)` of the arm's mass matrix.
+/// communication steps keep the error at its floor `1e-4` step after step) and for
+/// `sin_cos(q2)` of the arm's mass matrix.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct LastCall<T: Copy>(std::cell::Cell<Option<(u64, T)>>);
 
@@ -394,11 +394,10 @@ impl<const N: usize> Dopri5<N> {
                 continue;
             }
 
-            let fac11 = err.powf(EXPO1);
             if err > 1.0 {
                 self.stats.rejected += 1;
                 last_rejected = true;
-                self.h_next = h / (fac11 / SAFE).min(1.0 / FAC_MIN);
+                self.h_next = h / (err.powf(EXPO1) / SAFE).min(1.0 / FAC_MIN);
                 if self.h_next < h_floor {
                     return StopReason::StepTooSmall { h: self.h_next };
                 }
@@ -407,19 +406,28 @@ impl<const N: usize> Dopri5<N> {
 
             // Accepted.
             self.stats.accepted += 1;
-            let fac = (fac11 / self.beta_pow.get(self.err_old, |e| e.powf(BETA)) / SAFE)
-                .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-            let mut h_new = h / fac;
-            if last_rejected {
-                h_new = h_new.min(h);
-            }
+            self.h_next = if clipped && h_prop >= self.h_max {
+                // min(max(h / fac, h_prop), h_max) is h_max whatever fac: the next step
+                // is the largest, without the two powers of the controller (a short
+                // communication step of a smooth system: every step of a rigid arm)
+                self.h_max
+            } else {
+                let fac =
+                    (err.powf(EXPO1) / self.beta_pow.get(self.err_old, |e| e.powf(BETA)) / SAFE)
+                        .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let mut h_new = h / fac;
+                if last_rejected {
+                    h_new = h_new.min(h);
+                }
+                if clipped {
+                    // A step shortened to hit t_end says little about the natural step
+                    // size.
+                    h_new = h_new.max(h_prop);
+                }
+                h_new.min(self.h_max)
+            };
             last_rejected = false;
             self.err_old = err.max(1e-4);
-            if clipped {
-                // A step shortened to hit t_end says little about the natural step size.
-                h_new = h_new.max(h_prop);
-            }
-            self.h_next = h_new.min(self.h_max);
 
             if nev > 0 {
                 let mut g1 = [0.0; MAX_EVENTS];

@@ -343,7 +343,12 @@ impl Consts {
 
     #[inline]
     fn mass(&self, q2: f64) -> [f64; 3] {
-        let c2 = if self.a2 != 0.0 { q2.cos() } else { 0.0 };
+        // the memo's cosine: the outputs after a step (energy) come where its last stage was
+        let c2 = if self.a2 != 0.0 {
+            self.sin_cos_q2.get(q2, f64::sin_cos).1
+        } else {
+            0.0
+        };
         [
             self.a1 + 2.0 * self.a2 * c2 + self.lock[0],
             self.a3_off + self.a2 * c2,
