@@ -258,3 +258,32 @@ fn large_archives_are_not_unzipped_into_ram() {
     drop(small);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// An entry whose name leaves the unzip directory (`../`) is refused, and nothing is
+/// written outside it.
+#[test]
+fn entries_outside_the_unzip_directory_are_refused() {
+    use std::io::Write;
+    let dir = dir_with("slip", &[]);
+    let evil = dir.join("Evil.fmu");
+    let mut src =
+        zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("VSC.fmu")).unwrap()).unwrap();
+    let mut out = zip::ZipWriter::new(std::fs::File::create(&evil).unwrap());
+    for i in 0..src.len() {
+        out.raw_copy_file(src.by_index(i).unwrap()).unwrap();
+    }
+    out.start_file("../escaped.txt", zip::write::SimpleFileOptions::default())
+        .unwrap();
+    out.write_all(b"outside").unwrap();
+    out.finish().unwrap();
+    let root = dir.join("root");
+    std::fs::create_dir_all(&root).unwrap();
+    let err = Fmu::load_in(&evil, std::slice::from_ref(&root))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("../escaped.txt"), "{err}");
+    assert!(!dir.join("escaped.txt").exists() && !root.join("escaped.txt").exists());
+    // and the half-unzipped directory is gone
+    assert_eq!(std::fs::read_dir(&root).unwrap().count(), 0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

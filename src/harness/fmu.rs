@@ -123,8 +123,54 @@ fn unzip_into(
         .prefix("jointdf-fmu-")
         .tempdir_in(root)
         .map_err(|e| e.to_string())?;
-    archive.extract(dir.path()).map_err(|e| e.to_string())?;
+    extract(archive, dir.path()).map_err(|e| e.to_string())?;
     Ok(dir)
+}
+
+/// `archive.extract(dir)`, one `write` per file (the zip crate's copies in 8 KiB
+/// pieces: ~70 system calls for a library of 0.5 MB). Entry names that would leave
+/// `dir` are refused; an archive with symbolic links goes to the zip crate's extract.
+fn extract(
+    archive: &mut zip::ZipArchive<std::io::Cursor<&[u8]>>,
+    dir: &Path,
+) -> zip::result::ZipResult<()> {
+    use std::io::Read;
+    for i in 0..archive.len() {
+        if archive.by_index_raw(i)?.is_symlink() {
+            return archive.extract(dir);
+        }
+    }
+    let mut data = Vec::new();
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i)?;
+        let Some(name) = entry.enclosed_name() else {
+            return Err(zip::result::ZipError::InvalidArchive(
+                format!(
+                    "entry {:?} would be unzipped outside the directory",
+                    entry.name()
+                )
+                .into(),
+            ));
+        };
+        let path = dir.join(name);
+        if entry.is_dir() {
+            std::fs::create_dir_all(&path)?;
+            continue;
+        }
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent)?;
+        }
+        data.clear();
+        data.reserve(usize::try_from(entry.size()).unwrap_or(0));
+        entry.read_to_end(&mut data)?;
+        std::fs::write(&path, &data)?;
+        #[cfg(unix)]
+        if let Some(mode) = entry.unix_mode() {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(mode & 0o7777))?;
+        }
+    }
+    Ok(())
 }
 
 /// The `fmi` crate's import of an unzipped archive, and its modelDescription's text.
