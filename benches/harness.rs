@@ -2,7 +2,9 @@
 //!
 //! The scenario: the coupled arm with rigid joints, a first-order VSC on each joint
 //! (robot + two controllers, no algebraic loop), 10 s at 1 ms (10 000 communication
-//! steps), Gauss-Seidel. Measured, best of several runs, per communication step:
+//! steps), Gauss-Seidel. Measured, best of several runs (the runs of two figures that are
+//! compared interleaved, round after round, so that a slow spell of the shared machine
+//! hits both), per communication step:
 //!
 //! - **harness**: `jointdf::harness::run_with` (FMUs already loaded), the stepping loop,
 //!   with `loop = "none"` (the first-order VSC does not use the acceleration, but its
@@ -18,7 +20,8 @@
 //! - **fmpy**: the same loop in Python driving the same FMUs with fmpy's FMU2Slave
 //!   (benches/harness_fmpy.py, run with .venv/bin/python, else python3), and the ratio,
 //!   in the loop and end to end (unzip, instantiate, run, free, delete the unzipped
-//!   files; best of several runs each);
+//!   files; both into the directory the harness unzips into, RAM-backed where there is
+//!   one; the harness's runs in batches before and after each fmpy run);
 //! - **processes**: `jointdf simulate` on the same scenario against the Python script,
 //!   each timed from spawn to exit.
 //!
@@ -38,6 +41,8 @@ const STOP: f64 = 10.0;
 const STEP: f64 = 1e-3;
 const REPEAT: usize = 7;
 const FMPY_REPEAT: usize = 3;
+/// `jointdf simulate` processes per batch (a batch before each fmpy run and one after).
+const CLI_REPEAT: usize = 3;
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -174,29 +179,42 @@ fn main() {
     }
     let sc = scenario();
     let n = sc.steps();
+    let mut resolve = sc.clone();
+    resolve.algebraic_loop = LoopMode::Resolve;
 
-    // harness, end to end: unzip the FMUs (fresh `Fmus`), instantiate, initialize, run,
-    // free and delete the unzipped files; best of REPEAT (the fmpy side is best of
-    // FMPY_REPEAT too: both in the same run, on the same loaded machine)
-    let mut end_to_end = Duration::MAX;
-    let mut first = None;
-    for _ in 0..REPEAT {
+    // Every figure is the best of several runs, and the runs of the figures compared are
+    // interleaved (round after round), so that a slow spell of the shared machine (the
+    // loop here has been seen at twice its time for seconds on end) hits both sides of
+    // a ratio, not one.
+    let e2e_run = || {
+        // end to end: unzip the FMUs (fresh `Fmus`), instantiate, initialize, run, free
+        // and delete the unzipped files
         let t = Instant::now();
         let r = harness::run_with(&Fmus::new(&dir), &sc, &RunOptions::default()).unwrap();
-        end_to_end = end_to_end.min(t.elapsed());
-        first.get_or_insert(r);
-    }
-    let first = first.expect("REPEAT > 0");
+        (t.elapsed(), r)
+    };
+    let (mut end_to_end, first) = e2e_run();
+    let mut e2e_runs = 1;
     let fmus = Fmus::new(&dir);
     let mut best = Duration::MAX;
     let mut best_setup = Duration::MAX;
     let mut best_do_step = Duration::MAX;
     let mut best_profiled = Duration::MAX;
+    let mut best_resolve = Duration::MAX;
+    let mut best_min = Duration::MAX;
+    let mut evals = 0;
+    let mut min_end = [0.0; 2];
     for _ in 0..REPEAT {
+        let (e, _) = e2e_run();
+        end_to_end = end_to_end.min(e);
+        e2e_runs += 1;
         let r = harness::run_with(&fmus, &sc, &RunOptions::default()).unwrap();
         assert_eq!(r.joints, first.joints, "runs are deterministic");
         best = best.min(r.stats.wall_time);
         best_setup = best_setup.min(r.stats.setup_time);
+        let (l, q) = minimal_master(&dir);
+        best_min = best_min.min(l);
+        min_end = q;
         let p = harness::run_with(
             &fmus,
             &sc,
@@ -210,12 +228,6 @@ fn main() {
             best_do_step = best_do_step.min(d);
         }
         best_profiled = best_profiled.min(p.stats.wall_time);
-    }
-    let mut resolve = sc.clone();
-    resolve.algebraic_loop = LoopMode::Resolve;
-    let mut best_resolve = Duration::MAX;
-    let mut evals = 0;
-    for _ in 0..REPEAT {
         let r = harness::run_with(&fmus, &resolve, &RunOptions::default()).unwrap();
         assert_eq!(
             r.joints, first.joints,
@@ -223,13 +235,6 @@ fn main() {
         );
         best_resolve = best_resolve.min(r.stats.wall_time);
         evals = r.stats.loop_evaluations;
-    }
-    let mut best_min = Duration::MAX;
-    let mut min_end = [0.0; 2];
-    for _ in 0..REPEAT {
-        let (l, q) = minimal_master(&dir);
-        best_min = best_min.min(l);
-        min_end = q;
     }
     let q_end = [
         *first.joints[0].q.last().unwrap(),
@@ -245,9 +250,8 @@ fn main() {
     let min_us = per_step(best_min, n);
     println!("harness benchmark: coupled rigid arm + 2 first-order VSC, {n} steps of {STEP} s");
     println!(
-        "  harness loop            {h_us:8.3} us/step  (setup {:.1} ms: instantiate + init; end to end with unzipping: {:.1} ms, best of {REPEAT})",
+        "  harness loop            {h_us:8.3} us/step  (setup {:.1} ms: instantiate + init; best of {REPEAT})",
         best_setup.as_secs_f64() * 1e3,
-        end_to_end.as_secs_f64() * 1e3
     );
     println!(
         "  harness, loop=resolve   {:8.3} us/step  ({:.2} loop evaluations per step, 6 FMI calls each)",
@@ -269,17 +273,56 @@ fn main() {
     );
 
     let Some(py) = python() else {
-        println!("  fmpy: not run (no .venv/bin/python and no python3 with fmpy)");
+        println!(
+            "  harness end to end      {:8.2} ms  (best of {e2e_runs}; fmpy: not run, no .venv/bin/python and no python3 with fmpy)",
+            end_to_end.as_secs_f64() * 1e3
+        );
         return;
     };
     let script = repo().join("benches/harness_fmpy.py");
     // fmpy extracts into Python's temporary directory ($TMPDIR): give it the directory
     // the harness unzips into, so that both write and delete on the same file system
     let unzip_root = harness::fmu::unzip_roots().remove(0);
+    // As a user runs them: `jointdf simulate` on the same scenario against the Python
+    // script, each a process timed from spawn to exit (interpreter start included).
+    let toml = std::env::temp_dir().join(format!("jointdf-bench-{}.toml", std::process::id()));
+    let scenario = format!(
+        "stop_time = {STOP:?}\nstep = {STEP:?}\nmaster = \"gauss_seidel\"\nloop = \"none\"\n\
+         [robot]\nmodel1 = 0\nmodel2 = 0\n\
+         [joint1]\ncontroller = \"VSC\"\nparameters = {{ order = 1 }}\n\
+         reference = {{ type = \"constant\", value = 0.2 }}\n\
+         [joint2]\ncontroller = \"VSC\"\nparameters = {{ order = 1 }}\n\
+         reference = {{ type = \"constant\", value = -0.3 }}\n"
+    );
+    std::fs::write(&toml, scenario).expect("write the bench scenario");
+    let mut cli = Duration::MAX;
+    let mut cli_runs = 0;
+    let mut jointdf_batch = |end_to_end: &mut Duration| {
+        for _ in 0..REPEAT {
+            let (e, _) = e2e_run();
+            *end_to_end = (*end_to_end).min(e);
+            e2e_runs += 1;
+        }
+        for _ in 0..CLI_REPEAT {
+            let spawned = Instant::now();
+            let status = Command::new(env!("CARGO_BIN_EXE_jointdf"))
+                .arg("simulate")
+                .arg(&toml)
+                .arg("--fmu-dir")
+                .arg(&dir)
+                .arg("--quiet")
+                .status()
+                .expect("run jointdf simulate");
+            cli = cli.min(spawned.elapsed());
+            cli_runs += 1;
+            assert!(status.success(), "jointdf simulate failed");
+        }
+    };
     let (mut py_loop, mut py_total) = (f64::INFINITY, f64::INFINITY);
     let (mut py_q1, mut py_q2) = (f64::NAN, f64::NAN);
     let mut py_process = Duration::MAX;
     for _ in 0..FMPY_REPEAT {
+        jointdf_batch(&mut end_to_end);
         let spawned = Instant::now();
         let out = Command::new(&py)
             .env("TMPDIR", &unzip_root)
@@ -310,6 +353,8 @@ fn main() {
         py_total = py_total.min(field("total_s="));
         (py_q1, py_q2) = (field("q1_end="), field("q2_end="));
     }
+    jointdf_batch(&mut end_to_end);
+    let _ = std::fs::remove_file(&toml);
     println!(
         "  fmpy loop               {py_loop:8.3} us/step  (end to end {py_total:.3} s; best of {FMPY_REPEAT})"
     );
@@ -318,9 +363,9 @@ fn main() {
         py_loop / h_us
     );
     println!(
-        "  speedup, end to end     {:8.1}x        (harness {:.4} s incl. unzipping, fmpy {:.3} s incl. extracting; both into {})",
+        "  speedup, end to end     {:8.1}x        (harness {:.2} ms incl. unzipping, best of {e2e_runs}; fmpy {:.3} s incl. extracting; both into {})",
         py_total / end_to_end.as_secs_f64(),
-        end_to_end.as_secs_f64(),
+        end_to_end.as_secs_f64() * 1e3,
         py_total,
         unzip_root.display()
     );
@@ -329,36 +374,8 @@ fn main() {
         (py_q1 - q_end[0]).abs(),
         (py_q2 - q_end[1]).abs()
     );
-
-    // As a user runs them: `jointdf simulate` on the same scenario against the Python
-    // script, each a process timed from spawn to exit (interpreter start included).
-    let toml = std::env::temp_dir().join(format!("jointdf-bench-{}.toml", std::process::id()));
-    let scenario = format!(
-        "stop_time = {STOP:?}\nstep = {STEP:?}\nmaster = \"gauss_seidel\"\nloop = \"none\"\n\
-         [robot]\nmodel1 = 0\nmodel2 = 0\n\
-         [joint1]\ncontroller = \"VSC\"\nparameters = {{ order = 1 }}\n\
-         reference = {{ type = \"constant\", value = 0.2 }}\n\
-         [joint2]\ncontroller = \"VSC\"\nparameters = {{ order = 1 }}\n\
-         reference = {{ type = \"constant\", value = -0.3 }}\n"
-    );
-    std::fs::write(&toml, scenario).expect("write the bench scenario");
-    let mut cli = Duration::MAX;
-    for _ in 0..REPEAT {
-        let spawned = Instant::now();
-        let status = Command::new(env!("CARGO_BIN_EXE_jointdf"))
-            .arg("simulate")
-            .arg(&toml)
-            .arg("--fmu-dir")
-            .arg(&dir)
-            .arg("--quiet")
-            .status()
-            .expect("run jointdf simulate");
-        cli = cli.min(spawned.elapsed());
-        assert!(status.success(), "jointdf simulate failed");
-    }
-    let _ = std::fs::remove_file(&toml);
     println!(
-        "  speedup, processes      {:8.1}x        (jointdf simulate {:.1} ms, python + fmpy {:.0} ms, spawn to exit, best of {REPEAT} / {FMPY_REPEAT})",
+        "  speedup, processes      {:8.1}x        (jointdf simulate {:.1} ms, python + fmpy {:.0} ms, spawn to exit, best of {cli_runs} / {FMPY_REPEAT})",
         py_process.as_secs_f64() / cli.as_secs_f64(),
         cli.as_secs_f64() * 1e3,
         py_process.as_secs_f64() * 1e3
