@@ -8,14 +8,14 @@
 
 use std::path::Path;
 
-use jointdf::harness::{Reference, Scenario};
+use jointdf::harness::Scenario;
 use proptest::prelude::*;
 
 const FILE: &str = "fuzz.toml";
 
-/// The property: no panic (proptest reports one as a failure), and an error message or
-/// a valid scenario. Three findings in the reader (its owner's to fix, see the ignored
-/// `finding_*` tests below) are tolerated, each only in the exact case that shows it.
+/// The property: no panic (proptest reports one as a failure), and an error message of
+/// one line naming the file, or a valid scenario whose references are finite over the run.
+/// (Three findings of this fuzzing, fixed since, are the `finding_*` tests below.)
 fn check(text: &str) -> Result<(), TestCaseError> {
     match Scenario::from_toml(text, Path::new(FILE)) {
         Err(e) => {
@@ -25,27 +25,20 @@ fn check(text: &str) -> Result<(), TestCaseError> {
                 "the message does not name the file: {m}"
             );
             prop_assert!(m.len() > FILE.len() + 2, "an empty message: {m:?}");
-            // finding 1: a multi-line string value is quoted as is
-            let multi_line_value = text.contains("\"\"\"") || text.contains("'''");
-            prop_assert!(
-                !m.contains('\n') || multi_line_value,
-                "a message of several lines: {m:?}"
-            );
+            prop_assert!(!m.contains('\n'), "a message of several lines: {m:?}");
         }
         Ok(s) => {
             prop_assert!(s.check().is_ok(), "accepted but invalid: {:?}", s.check());
             let (t0, t1, h) = (s.start_time, s.stop_time, s.step);
             prop_assert!(t0.is_finite() && t1.is_finite() && h.is_finite() && h > 0.0 && t1 > t0);
             let n = s.steps();
-            // finding 2: a step longer than the run passes as "a multiple" (0 steps)
-            prop_assert!(n >= 1 || h > t1 - t0, "{} steps", n);
+            prop_assert!(n >= 1, "{} steps", n);
             prop_assert!(n as f64 <= 1e9, "{} steps", n);
             for joint in &s.joints {
                 for k in [0, n / 2, n] {
                     let r = joint.reference.at(s.time(k));
-                    // finding 3: finite reference parameters whose values overflow
                     prop_assert!(
-                        r.iter().all(|v| v.is_finite()) || overflows(&joint.reference),
+                        r.iter().all(|v| v.is_finite()),
                         "reference {:?} at t = {} is {:?}",
                         joint.reference,
                         s.time(k),
@@ -56,20 +49,6 @@ fn check(text: &str) -> Result<(), TestCaseError> {
         }
     }
     Ok(())
-}
-
-/// Whether a reference has a parameter so large that its values can overflow.
-fn overflows(r: &Reference) -> bool {
-    let big = |x: f64| x.abs() > 1e100;
-    match *r {
-        Reference::Ramp { slope, .. } => big(slope),
-        Reference::Sinusoid {
-            amplitude,
-            frequency,
-            ..
-        } => big(amplitude) || big(frequency),
-        _ => false,
-    }
 }
 
 const KEYS: &[&str] = &[
@@ -398,14 +377,14 @@ fn every_shipped_scenario_is_valid() {
 }
 
 // ------------------------------------------------- findings in the scenario reader
-// Found by the properties above; the reader is its owner's (src/harness/scenario.rs), so
-// these are left ignored until it is fixed. Each is the minimal case proptest shrank to.
+// Found by the properties above, each the minimal case proptest shrank to; fixed in
+// src/harness/scenario.rs (the one-line Display of harness::Error, the step check, the
+// reference check over the run).
 
 const BASE: &str = "stop_time = 1.0\nstep = 1e-3\n[joint1]\ncontroller = \"VSC\"\n\
                     [joint2]\ncontroller = \"VSC\"\n";
 
 #[test]
-#[ignore = "finding 1 for the scenario reader: a multi-line string value makes a multi-line message"]
 fn finding_1_an_error_message_is_one_line() {
     let text = format!("{BASE}[robot]\ndecoupled = \"\"\"multi\nline\"\"\"\n");
     let m = Scenario::from_toml(&text, Path::new(FILE))
@@ -418,25 +397,66 @@ fn finding_1_an_error_message_is_one_line() {
 }
 
 #[test]
-#[ignore = "finding 2 for the scenario reader: a step longer than the run is accepted (0 steps)"]
 fn finding_2_a_step_longer_than_the_run_is_refused() {
-    let text = BASE.replace("step = 1e-3", "step = 9223372036854775807");
-    let r = Scenario::from_toml(&text, Path::new(FILE));
-    assert!(r.is_err(), "accepted with {} steps", r.unwrap().steps());
+    for step in ["9223372036854775807", "2.0", "1.5"] {
+        let text = BASE.replace("step = 1e-3", &format!("step = {step}"));
+        let m = Scenario::from_toml(&text, Path::new(FILE))
+            .map(|s| s.steps())
+            .unwrap_err()
+            .to_string();
+        assert!(m.contains("is longer than the run"), "{m}");
+    }
+    // a single step of the whole run is a run
+    let text = BASE.replace("step = 1e-3", "step = 1.0");
+    assert_eq!(
+        Scenario::from_toml(&text, Path::new(FILE)).unwrap().steps(),
+        1
+    );
 }
 
 #[test]
-#[ignore = "finding 3 for the scenario reader: a reference whose values overflow is accepted"]
 fn finding_3_a_reference_that_overflows_is_refused() {
-    let text = format!(
-        "{BASE}reference = {{ type = \"sinusoid\", amplitude = 1e300, frequency = 1e300 }}\n"
-    );
-    let r = Scenario::from_toml(&text, Path::new(FILE));
     // dq_ref = amplitude * frequency = inf, ddq_ref = NaN: the run would fail at the first
     // fmi2SetReal of the VSC instead of here, with the line of the reference
-    assert!(
-        r.is_err(),
-        "accepted: {:?}",
-        r.map(|s| s.joints[1].reference.at(0.0))
-    );
+    for (reference, what) in [
+        (
+            "{ type = \"sinusoid\", amplitude = 1e300, frequency = 1e300 }",
+            "dq_ref's amplitude",
+        ),
+        (
+            "{ type = \"sinusoid\", amplitude = 1e200, frequency = 1e60 }",
+            "ddq_ref's amplitude",
+        ),
+        (
+            "{ type = \"sinusoid\", offset = 1.7e308, amplitude = 1.7e308, frequency = 1 }",
+            "|offset| + |amplitude|",
+        ),
+        (
+            "{ type = \"ramp\", slope = 1e308, start = -1.0 }",
+            "the ramp's value at t = 1",
+        ),
+    ] {
+        let text = format!("{BASE}reference = {reference}\n");
+        let m = Scenario::from_toml(&text, Path::new(FILE))
+            .map(|s| s.joints[1].reference.at(0.0))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            m.starts_with("fuzz.toml:7: joint2.reference: ") && m.contains(what),
+            "{m}"
+        );
+    }
+    // large but finite over the run: accepted (a ramp that stops, a ramp that starts late)
+    for reference in [
+        "{ type = \"ramp\", slope = 1e308, start = 0.5, stop = 0.6 }",
+        "{ type = \"ramp\", slope = 1e308, start = 2.0 }",
+        "{ type = \"sinusoid\", amplitude = 1e100, frequency = 1e100 }",
+    ] {
+        let text = format!("{BASE}reference = {reference}\n");
+        let s = Scenario::from_toml(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
+        for k in [0, s.steps() / 2, s.steps()] {
+            let r = s.joints[1].reference.at(s.time(k));
+            assert!(r.iter().all(|v| v.is_finite()), "{reference}: {r:?}");
+        }
+    }
 }

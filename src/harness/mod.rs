@@ -161,7 +161,7 @@ impl fmt::Display for FmuError {
             reached,
             message,
         } = self;
-        let message = message.replace('\n', " ");
+        let message = one_line(message);
         let reached =
             reached.map_or_else(String::new, |r| format!(" (last successful time {r} s)"));
         match time {
@@ -186,22 +186,84 @@ impl fmt::Display for Error {
                 path.display()
             ),
             Error::Import { path, message } => {
-                write!(f, "cannot import {}: {message}", path.display())
+                write!(f, "cannot import {}: {}", path.display(), one_line(message))
             }
             Error::Scenario {
                 file,
                 line: Some(line),
                 message,
-            } => write!(f, "{}:{line}: {message}", file.display()),
+            } => write!(f, "{}:{line}: {}", file.display(), one_line(message)),
             Error::Scenario {
                 file,
                 line: None,
                 message,
-            } => write!(f, "{}: {message}", file.display()),
+            } => write!(f, "{}: {}", file.display(), one_line(message)),
             Error::Fmu(e) => e.fmt(f),
-            Error::Io { path, message } => write!(f, "{}: {message}", path.display()),
+            Error::Io { path, message } => {
+                write!(f, "{}: {}", path.display(), one_line(message))
+            }
         }
     }
 }
 
+/// `message` on one line: line breaks become spaces (the messages come from the TOML
+/// parser, the OS, the zip crate and FMU loggers, any of which may break lines).
+fn one_line(message: &str) -> std::borrow::Cow<'_, str> {
+    if message.contains(['\n', '\r']) {
+        message
+            .replace("\r\n", " ")
+            .replace(['\n', '\r'], " ")
+            .into()
+    } else {
+        message.into()
+    }
+}
+
 impl std::error::Error for Error {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every error's Display is one line, whatever line breaks its parts bring.
+    #[test]
+    fn errors_display_on_one_line() {
+        let path = PathBuf::from("x.toml");
+        let broken = "first\r\nsecond\nthird\rfourth".to_string();
+        let errors = [
+            Error::Scenario {
+                file: path.clone(),
+                line: Some(3),
+                message: broken.clone(),
+            },
+            Error::Scenario {
+                file: path.clone(),
+                line: None,
+                message: broken.clone(),
+            },
+            Error::Import {
+                path: path.clone(),
+                message: broken.clone(),
+            },
+            Error::Io {
+                path: path.clone(),
+                message: broken.clone(),
+            },
+            Error::Fmu(Box::new(FmuError {
+                model: "VSC".into(),
+                role: "controller 1".into(),
+                call: "fmi2DoStep",
+                time: Some(0.5),
+                status: "fmi2Error",
+                reached: None,
+                message: broken.clone(),
+            })),
+        ];
+        for e in errors {
+            let m = e.to_string();
+            assert!(!m.contains(['\n', '\r']), "{m:?}");
+            assert!(m.contains("first second third fourth"), "{m:?}");
+        }
+        assert_eq!(one_line("one line"), "one line");
+    }
+}

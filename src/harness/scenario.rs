@@ -204,7 +204,56 @@ impl Reference {
         }
     }
 
-    fn check(&self) -> Result<(), String> {
+    /// The parameters finite, and the values `(q_ref, dq_ref, ddq_ref)` finite over a run
+    /// that ends at `t_end` (a reference whose derivative overflows would otherwise fail
+    /// only at the first fmi2SetReal of the run, without the line of the reference).
+    fn check(&self, t_end: f64) -> Result<(), String> {
+        self.check_parameters()?;
+        let derived: Vec<(String, f64)> = match *self {
+            Reference::Ramp {
+                initial,
+                slope,
+                start,
+                stop,
+            } => {
+                let end = stop.map_or(t_end, |s| s.min(t_end));
+                if end.is_finite() && end > start {
+                    vec![(
+                        format!("the ramp's value at t = {end}, initial + slope (t - start),"),
+                        initial + slope * (end - start),
+                    )]
+                } else {
+                    Vec::new()
+                }
+            }
+            Reference::Sinusoid {
+                offset,
+                amplitude,
+                frequency,
+                ..
+            } => vec![
+                (
+                    "|offset| + |amplitude|".into(),
+                    offset.abs() + amplitude.abs(),
+                ),
+                (
+                    "dq_ref's amplitude, amplitude * frequency,".into(),
+                    amplitude * frequency,
+                ),
+                (
+                    "ddq_ref's amplitude, amplitude * frequency^2,".into(),
+                    amplitude * frequency * frequency,
+                ),
+            ],
+            Reference::Constant { .. } | Reference::Step { .. } => Vec::new(),
+        };
+        match derived.iter().find(|(_, v)| !v.is_finite()) {
+            Some((what, v)) => Err(format!("{what} = {v} overflows")),
+            None => Ok(()),
+        }
+    }
+
+    fn check_parameters(&self) -> Result<(), String> {
         let values: Vec<(&str, f64)> = match *self {
             Reference::Constant { value } => vec![("value", value)],
             Reference::Step {
@@ -480,10 +529,14 @@ impl Scenario {
                     toml::Value::Integer(v) => Value::Integer(*v),
                     toml::Value::Boolean(v) => Value::Boolean(*v),
                     other => {
+                        let shown = match other {
+                            toml::Value::String(text) => format!("{text:?}"),
+                            _ => other.to_string(),
+                        };
                         return Err(malformed(
                             Some(line),
                             format!(
-                                "{full}: expected a number or a boolean, found {} {other}",
+                                "{full}: expected a number or a boolean, found {} {shown}",
                                 other.type_str()
                             ),
                         ));
@@ -495,13 +548,14 @@ impl Scenario {
             Ok(out)
         };
         let robot = params("robot", raw.robot)?;
+        let stop_time = raw.stop_time;
         let mut joint = |n: usize, raw: RawJoint| -> Result<Joint, Error> {
             let parameters = params(&format!("joint{n}.parameters"), raw.parameters)?;
             let reference = match raw.reference {
                 Some(r) => {
                     let line = line_of(text, r.span().start);
                     let r = r.into_inner();
-                    r.check()
+                    r.check(stop_time)
                         .map_err(|m| malformed(Some(line), format!("joint{n}.reference: {m}")))?;
                     r
                 }
@@ -583,6 +637,12 @@ impl Scenario {
             )));
         }
         let n = (t1 - t0) / h;
+        if n < 1.0 - 1e-9 {
+            return Err(err(format!(
+                "step = {h} is longer than the run (stop_time - start_time = {})",
+                t1 - t0
+            )));
+        }
         if (n - n.round()).abs() > 1e-9 * n.max(1.0) {
             return Err(err(format!(
                 "stop_time - start_time = {} is not a multiple of step = {h} ({n} steps)",
@@ -602,7 +662,7 @@ impl Scenario {
         for (j, joint) in self.joints.iter().enumerate() {
             joint
                 .reference
-                .check()
+                .check(t1)
                 .map_err(|m| err(format!("joint{}.reference: {m}", j + 1)))?;
         }
         Ok(())
