@@ -63,7 +63,7 @@ def _fmu_dir() -> Path:
 
 
 FMU_DIR = _fmu_dir()
-FMU_PATHS = {"VSC": FMU_DIR / "VSC.fmu", "PID": FMU_DIR / "PID.fmu"}
+FMU_PATHS = {"VSC": FMU_DIR / "VSC.fmu", "PID": FMU_DIR / "PID.fmu", "Robot2R": FMU_DIR / "Robot2R.fmu"}
 BUILD_HINT = "build them with `cargo run --release -p fmu-build` (or run scripts/test.sh)"
 
 
@@ -87,8 +87,11 @@ from fmpy.fmi2 import (  # noqa: E402
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2Discard,
     fmi2DoStepStatus,
     fmi2Error,
+    fmi2LastSuccessfulTime,
+    fmi2Terminated,
 )
 from fmpy.logging import addLoggerProxy  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
@@ -962,8 +965,8 @@ def cancel_step(inst, m):
     inst.fmu.cancelStep()
 
 
-@_case(BOTH)
-def get_status_do_step_status(inst, m):
+@_case(BOTH, init=False)
+def get_status_before_stepping(inst, m):
     inst.fmu.getStatus(fmi2DoStepStatus)
 
 
@@ -982,7 +985,7 @@ MISUSE_CASES = [
     get_integer_of_real, set_integer_of_real, get_boolean_of_real,
     get_real_of_integer, set_real_of_integer,
     set_real_input_derivatives, get_real_output_derivatives, cancel_step,
-    get_status_do_step_status,
+    get_status_before_stepping,
 ]
 MISUSE_PARAMS = [pytest.param(name, case, id=f"{name}-{case.__name__}")
                  for case in MISUSE_CASES for name in FMU_NAMES if name in case.fmus]
@@ -1124,6 +1127,36 @@ def test_instances_are_independent(name):
         b.step(h)
     a.free()
     b.free()
+
+
+# The status getters and the kinds each cannot give (all of them but
+# fmi2GetRealStatus(fmi2LastSuccessfulTime) and fmi2GetBooleanStatus(fmi2Terminated)).
+UNAVAILABLE_STATUS = [("getStatus", (0, 1, 2, 3)), ("getRealStatus", (0, 1, 3)),
+                      ("getIntegerStatus", (0, 1, 2, 3)), ("getBooleanStatus", (0, 1, 2)),
+                      ("getStringStatus", (0, 1, 2, 3))]
+
+
+@pytest.mark.parametrize("name", FMU_NAMES + ["Robot2R"])
+def test_a_status_it_cannot_give_is_discarded(name):
+    """FMI 2.0 sec. 4.2.3: "If a status is required which cannot be retrieved by the slave,
+    it returns fmi2Discard": one message saying so, nothing changed, the instance steps on."""
+    inst = new_instance(name, inputs=INIT_INPUTS.get(name))
+    inst.step(0.01)
+    outputs = inst.get("tau") if name != "Robot2R" else inst.get("q1")
+    for function, kinds in UNAVAILABLE_STATUS:
+        for kind in kinds:
+            mark = len(inst.logs())
+            with pytest.raises(FMICallException) as exc:
+                getattr(inst.fmu, function)(kind)
+            assert exc.value.status == fmi2Discard, f"{function}({kind}): {exc.value}"
+            new = inst.logs()[mark:]
+            assert len(new) == 1 and new[0][1] == fmi2Discard, f"{function}({kind}): {new}"
+            assert "cannot be given" in new[0][3], new
+    assert (inst.get("tau") if name != "Robot2R" else inst.get("q1")) == outputs
+    assert inst.fmu.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(0.01, abs=1e-15)
+    assert inst.fmu.getBooleanStatus(fmi2Terminated) is False
+    inst.step(0.01)
+    inst.free()
 
 
 FMI2_CS_FUNCTIONS = {"fmi2" + f for f in (

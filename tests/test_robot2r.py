@@ -1117,10 +1117,8 @@ def dostep_after_terminate(inst, m):
     inst.fmu.doStep(0.0, 0.01)
 
 
-@_case(names=(r"status kind",))
-def get_real_status_wrong_kind(inst, m):
-    inst.step(0.01)
-    Mark.at = len(LOG)
+@_case(init=False, names=(r"fmi2GetRealStatus", r"not allowed"))
+def get_real_status_before_stepping(inst, m):
     inst.fmu.getRealStatus(fmi2DoStepStatus)
 
 
@@ -1266,7 +1264,7 @@ MISUSE_CASES = [
     dostep_zero_step, dostep_negative_step, dostep_nan_step, dostep_inf_step,
     dostep_time_ahead, dostep_time_behind, dostep_in_instantiated_state,
     dostep_in_initialization_mode, dostep_after_terminate,
-    get_real_status_wrong_kind, debug_logging_unknown_category,
+    get_real_status_before_stepping, debug_logging_unknown_category,
     deserialize_garbage, deserialize_empty, deserialize_truncated, deserialize_flipped_byte,
     deserialize_vsc_blob, deserialize_pid_blob, deserialize_other_guid,
     deserialize_other_format_version, dostep_past_stop_time,

@@ -883,15 +883,16 @@ pub unsafe extern "C" fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
 
 pub unsafe extern "C" fn get_status<M: Model>(
     c: fmi2Component,
-    _kind: fmi2StatusKind,
+    kind: fmi2StatusKind,
     _value: *mut fmi2Status,
 ) -> fmi2Status {
     const F: &str = "fmi2GetStatus";
     unsafe {
-        call::<M>(c, F, |_| {
-            Err(unsupported(
+        call::<M>(c, F, |comp| {
+            Err(comp.inst.unavailable_status(
                 F,
-                "fmi2DoStepStatus and fmi2PendingStatus exist only for asynchronous steps",
+                kind,
+                "fmi2GetStatus answers only for asynchronous steps (canRunAsynchronuously is false)",
             ))
         })
     }
@@ -906,9 +907,11 @@ pub unsafe extern "C" fn get_real_status<M: Model>(
     unsafe {
         call::<M>(c, F, |comp| {
             if kind != fmi2StatusKind_fmi2LastSuccessfulTime {
-                return Err(FmiError::error(format!(
-                    "{F}: status kind {kind} is not a Real status"
-                )));
+                return Err(comp.inst.unavailable_status(
+                    F,
+                    kind,
+                    "the only Real status is fmi2LastSuccessfulTime",
+                ));
             }
             if value.is_null() {
                 return Err(FmiError::error(format!("{F}: value is NULL")));
@@ -926,10 +929,10 @@ pub unsafe extern "C" fn get_integer_status<M: Model>(
 ) -> fmi2Status {
     const F: &str = "fmi2GetIntegerStatus";
     unsafe {
-        call::<M>(c, F, |_| {
-            Err(FmiError::error(format!(
-                "{F}: status kind {kind}: FMI 2.0 defines no Integer status"
-            )))
+        call::<M>(c, F, |comp| {
+            Err(comp
+                .inst
+                .unavailable_status(F, kind, "FMI 2.0 defines no Integer status"))
         })
     }
 }
@@ -943,9 +946,11 @@ pub unsafe extern "C" fn get_boolean_status<M: Model>(
     unsafe {
         call::<M>(c, F, |comp| {
             if kind != fmi2StatusKind_fmi2Terminated {
-                return Err(FmiError::error(format!(
-                    "{F}: status kind {kind} is not a Boolean status"
-                )));
+                return Err(comp.inst.unavailable_status(
+                    F,
+                    kind,
+                    "the only Boolean status is fmi2Terminated",
+                ));
             }
             if value.is_null() {
                 return Err(FmiError::error(format!("{F}: value is NULL")));
@@ -958,15 +963,16 @@ pub unsafe extern "C" fn get_boolean_status<M: Model>(
 
 pub unsafe extern "C" fn get_string_status<M: Model>(
     c: fmi2Component,
-    _kind: fmi2StatusKind,
+    kind: fmi2StatusKind,
     _value: *mut fmi2String,
 ) -> fmi2Status {
     const F: &str = "fmi2GetStringStatus";
     unsafe {
-        call::<M>(c, F, |_| {
-            Err(unsupported(
+        call::<M>(c, F, |comp| {
+            Err(comp.inst.unavailable_status(
                 F,
-                "fmi2PendingStatus exists only for asynchronous steps",
+                kind,
+                "the only String status, fmi2PendingStatus, exists only for asynchronous steps",
             ))
         })
     }

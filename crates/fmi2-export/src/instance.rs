@@ -695,6 +695,32 @@ impl<M: Model> Instance<M> {
         Ok(self.last_successful_time)
     }
 
+    /// A status query that this FMU cannot answer: fmi2Discard, as FMI 2.0 prescribes
+    /// (sec. 4.2.3: "If a status is required which cannot be retrieved by the slave, it
+    /// returns fmi2Discard"), once the call is allowed in the state; fmi2Error for a call
+    /// out of sequence or a `kind` that is no fmi2StatusKind.
+    pub fn unavailable_status(&self, function: &str, kind: u32, why: &str) -> FmiError {
+        const KINDS: [&str; 4] = [
+            "fmi2DoStepStatus",
+            "fmi2PendingStatus",
+            "fmi2LastSuccessfulTime",
+            "fmi2Terminated",
+        ];
+        if let Err(e) = self.require(function, allowed::STATUS) {
+            return e;
+        }
+        match KINDS.get(kind as usize) {
+            None => FmiError::error(format!(
+                "{function}: status kind {kind} is no fmi2StatusKind (0 = fmi2DoStepStatus .. \
+                 3 = fmi2Terminated)"
+            )),
+            Some(name) => FmiError {
+                status: Status::Discard,
+                message: format!("{function}: {name} (status kind {kind}) cannot be given: {why}"),
+            },
+        }
+    }
+
     pub fn terminated_status(&self) -> FmiResult<bool> {
         self.require("fmi2GetBooleanStatus", allowed::STATUS)?;
         Ok(false)

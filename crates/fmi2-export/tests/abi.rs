@@ -469,12 +469,12 @@ fn misuse_table() {
             "not supported",
         ),
         (
-            "doStep status",
+            "a status kind that is no fmi2StatusKind",
             |f| unsafe {
                 let mut s = 0;
-                abi::get_status::<M>(f.c, 0, &mut s)
+                abi::get_status::<M>(f.c, 7, &mut s)
             },
-            "not supported",
+            "no fmi2StatusKind",
         ),
         (
             "deserialize garbage",
@@ -504,6 +504,91 @@ fn misuse_table() {
         assert_eq!(f.step(0.0, 0.5), OK, "{case}: {:?}", f.logs());
         assert_eq!(f.get_real(5), Ok(1.0), "{case}");
     }
+}
+
+/// FMI 2.0 sec. 4.2.3: "If a status is required which cannot be retrieved by the slave,
+/// it returns fmi2Discard": every status kind the FMU cannot give, by every status getter,
+/// once stepping; fmi2Error before (out of sequence). Nothing changes either way.
+#[test]
+fn unavailable_status_kinds_are_discarded() {
+    type Query = fn(&Fmu, u32) -> u32;
+    let queries: [(&str, Query, &[u32]); 5] = [
+        (
+            "fmi2GetStatus",
+            |f, k| unsafe {
+                let mut s = 0;
+                abi::get_status::<M>(f.c, k, &mut s)
+            },
+            &[0, 1, 2, 3],
+        ),
+        (
+            "fmi2GetRealStatus",
+            |f, k| unsafe {
+                let mut v = 0.0;
+                abi::get_real_status::<M>(f.c, k, &mut v)
+            },
+            &[0, 1, 3],
+        ),
+        (
+            "fmi2GetIntegerStatus",
+            |f, k| unsafe {
+                let mut v = 0;
+                abi::get_integer_status::<M>(f.c, k, &mut v)
+            },
+            &[0, 1, 2, 3],
+        ),
+        (
+            "fmi2GetBooleanStatus",
+            |f, k| unsafe {
+                let mut v = 0;
+                abi::get_boolean_status::<M>(f.c, k, &mut v)
+            },
+            &[0, 1, 2],
+        ),
+        (
+            "fmi2GetStringStatus",
+            |f, k| unsafe {
+                let mut v: sys::fmi2String = std::ptr::null();
+                abi::get_string_status::<M>(f.c, k, &mut v)
+            },
+            &[0, 1, 2, 3],
+        ),
+    ];
+    for (name, query, kinds) in queries {
+        for &kind in kinds {
+            let f = Fmu::<M>::new(&format!("{name}-{kind}"));
+            assert_error(&f, query(&f, kind), "not allowed in state");
+            f.init();
+            assert_eq!(f.step(0.0, 0.5), OK);
+            let before = f.logs().len();
+            let outputs = (f.get_real(2), f.get_real(5));
+            assert_eq!(query(&f, kind), DISCARD, "{name}({kind}): {:?}", f.logs());
+            let logged = &f.logs()[before..];
+            assert!(
+                logged.len() == 1
+                    && logged[0].contains(name)
+                    && logged[0].contains("cannot be given"),
+                "{name}({kind}): {logged:?}"
+            );
+            // nothing lost: the same time and outputs, and it steps on
+            assert_eq!((f.get_real(2), f.get_real(5)), outputs, "{name}({kind})");
+            assert_eq!(f.step(0.5, 0.5), OK, "{name}({kind}): {:?}", f.logs());
+        }
+        // and a kind that is none: an error, not a discard
+        let f = Fmu::<M>::new(&format!("{name}-bad"));
+        f.init();
+        assert_error(&f, query(&f, 4), "no fmi2StatusKind");
+    }
+    // the statuses it can give still come
+    let f = Fmu::<M>::new("givable");
+    f.init();
+    assert_eq!(f.step(0.0, 0.5), OK);
+    let (mut t, mut done) = (f64::NAN, 7);
+    unsafe {
+        assert_eq!(abi::get_real_status::<M>(f.c, 2, &mut t), OK);
+        assert_eq!(abi::get_boolean_status::<M>(f.c, 3, &mut done), OK);
+    }
+    assert_eq!((t, done), (0.5, 0));
 }
 
 #[test]

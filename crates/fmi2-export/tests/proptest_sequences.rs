@@ -602,6 +602,29 @@ impl<M: Spec> Harness<M> {
         Ok((status, logs))
     }
 
+    /// A status query the FMU cannot answer, in a state that allows the query: fmi2Discard
+    /// (FMI 2.0 sec. 4.2.3), one message saying so, and nothing changed.
+    fn discarded(&mut self, what: &str, call: impl FnOnce(&mut Self) -> u32) -> R<Obs> {
+        let before = self.snapshot_bytes()?;
+        take_logs(&self.name);
+        let status = call(self);
+        let logs = take_logs(&self.name);
+        if status != DISCARD {
+            return Err(format!(
+                "{what} in state {:?}: expected fmi2Discard (a status it cannot give), got \
+                 {status}; logs {logs:?}",
+                self.r.s
+            ));
+        }
+        if !logs.iter().any(|(_, m)| m.contains("cannot be given")) {
+            return Err(format!("{what}: discarded without saying why: {logs:?}"));
+        }
+        if self.snapshot_bytes()? != before {
+            return Err(format!("{what}: discarded but the instance state changed"));
+        }
+        Ok((status, vec![]))
+    }
+
     /// `checked` for calls whose only success is fmi2OK.
     fn simple(&mut self, what: &str, accept: bool, call: impl FnOnce(&mut Self) -> u32) -> R<Obs> {
         let (s, _) = self.checked(what, accept, call)?;
@@ -816,6 +839,12 @@ impl<M: Spec> Harness<M> {
                 })
             }
             Op::RealStatus(kind) => {
+                if legal(Call::StatusQuery, s) && *kind <= 3 && *kind != LAST_SUCCESSFUL_TIME {
+                    let mut v = f64::NAN;
+                    return self.discarded("fmi2GetRealStatus", |_| unsafe {
+                        abi::get_real_status::<M>(c, *kind, &mut v)
+                    });
+                }
                 let ok = legal(Call::StatusQuery, s) && *kind == LAST_SUCCESSFUL_TIME;
                 let mut v = f64::NAN;
                 let r = self.simple("fmi2GetRealStatus", ok, |_| unsafe {
@@ -830,6 +859,12 @@ impl<M: Spec> Harness<M> {
                 Ok((r.0, if ok { vec![v.to_bits()] } else { vec![] }))
             }
             Op::BooleanStatus(kind) => {
+                if legal(Call::StatusQuery, s) && *kind < TERMINATED {
+                    let mut v = 7;
+                    return self.discarded("fmi2GetBooleanStatus", |_| unsafe {
+                        abi::get_boolean_status::<M>(c, *kind, &mut v)
+                    });
+                }
                 let ok = legal(Call::StatusQuery, s) && *kind == TERMINATED;
                 let mut v = 7;
                 let r = self.simple("fmi2GetBooleanStatus", ok, |_| unsafe {
@@ -845,8 +880,10 @@ impl<M: Spec> Harness<M> {
             Op::Unsupported(which) => {
                 let (vr, order, dv) = ([0u32], [1i32], [0.5f64]);
                 let mut out = [0.0f64];
-                self.simple("an unsupported function", false, |_| unsafe {
-                    match which % 7 {
+                // the status getters (4..=6) discard in the states that allow them
+                let which = which % 7;
+                let call = |_: &mut Self| unsafe {
+                    match which {
                         0 => abi::set_real_input_derivatives::<M>(
                             c,
                             vr.as_ptr(),
@@ -884,7 +921,12 @@ impl<M: Spec> Harness<M> {
                             abi::get_string_status::<M>(c, 1, &mut p)
                         }
                     }
-                })
+                };
+                if which >= 4 && legal(Call::StatusQuery, s) {
+                    self.discarded("a status getter", call)
+                } else {
+                    self.simple("an unsupported function", false, call)
+                }
             }
         }
     }
