@@ -25,7 +25,7 @@ die() {
     exit 2
 }
 
-command -v cargo >/dev/null 2>&1 || die "cargo not found: install Rust >= 1.88 (https://rustup.rs)"
+command -v cargo >/dev/null 2>&1 || die "cargo not found: install Rust >= 1.89 (https://rustup.rs)"
 command -v cc >/dev/null 2>&1 || die "no C compiler/linker (cc) found: apt-get install -y gcc libc6-dev"
 have_libclang() {
     [ -n "${LIBCLANG_PATH:-}" ] && compgen -G "${LIBCLANG_PATH}/libclang*.so*" >/dev/null && return 0

@@ -28,7 +28,7 @@ die() {
 
 # ---------------------------------------------------------------- prerequisites
 command -v cargo >/dev/null 2>&1 \
-    || die "cargo not found: install Rust >= 1.88 (https://rustup.rs)"
+    || die "cargo not found: install Rust >= 1.89 (https://rustup.rs)"
 cargo fmt --version >/dev/null 2>&1 \
     || die "rustfmt not found: rustup component add rustfmt"
 cargo clippy --version >/dev/null 2>&1 \

@@ -60,8 +60,11 @@
 //! with any `--jobs`. A torn last line (a kill during the write) is dropped. The hash is
 //! FNV-1a 64 of the resolved sweep (the scenario inlined with `[set]` applied, axes
 //! expanded to their values, `fmu_dir` left out): a journal of a different sweep in
-//! `DIR` is refused (`--restart` discards it). It does not notice rebuilt FMUs or a new
-//! jointdf: use `--restart` after changing them. One process at a time per `DIR`.
+//! `DIR` is refused (`--restart` discards it). Each entry also records its build (the
+//! jointdf version and FNV-1a 64 of the bytes of the `.fmu` files the sweep uses,
+//! [`build_id`]): points of another build (FMUs rebuilt, another jointdf) are refused
+//! too, rather than mixed with new ones. One process at a time per journal: it is locked
+//! (an advisory lock) while a sweep runs, and a second one stops at once, saying so.
 //!
 //! # Other routes
 //!
@@ -320,12 +323,54 @@ fn merge(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), S
 }
 
 fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    fnv1a64_more(0xcbf2_9ce4_8422_2325, bytes)
+}
+
+/// FNV-1a 64 of what `h` is the hash of, followed by `bytes`.
+fn fnv1a64_more(mut h: u64, bytes: &[u8]) -> u64 {
     for &b in bytes {
         h ^= u64::from(b);
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
     h
+}
+
+/// What computes a sweep's points: the jointdf version and FNV-1a 64 of the `.fmu` files
+/// of `ids` in `fmu_dir` (names and bytes). The journal's points of another build (a
+/// rebuilt FMU, another jointdf) are not mixed with new ones.
+pub fn build_id(fmu_dir: &Path, ids: &BTreeSet<&str>) -> Result<String, harness::Error> {
+    let mut h = fnv1a64(b"");
+    for id in ids {
+        let path = fmu_dir.join(format!("{id}.fmu"));
+        let bytes = std::fs::read(&path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::NotFound {
+                harness::Error::MissingFmu { path: path.clone() }
+            } else {
+                harness::Error::Io {
+                    path: path.clone(),
+                    message: e.to_string(),
+                }
+            }
+        })?;
+        h = fnv1a64_more(h, id.as_bytes());
+        h = fnv1a64_more(h, &(bytes.len() as u64).to_le_bytes());
+        h = fnv1a64_more(h, &bytes);
+    }
+    Ok(format!(
+        "jointdf {} fmus {h:016x}",
+        env!("CARGO_PKG_VERSION")
+    ))
+}
+
+/// The FMUs the points use: Robot2R and their controllers.
+fn fmu_ids(points: &[Point]) -> BTreeSet<&str> {
+    let mut ids = BTreeSet::from(["Robot2R"]);
+    for p in points {
+        for j in &p.scenario.joints {
+            ids.insert(j.controller.model_identifier());
+        }
+    }
+    ids
 }
 
 /// A TOML scalar as a table cell: floats in Rust's shortest round-trip form.
@@ -776,6 +821,9 @@ impl Point {
 pub struct Entry {
     /// The sweep's hash.
     pub sweep: String,
+    /// What computed it ([`build_id`]); `None` in journals written before it was recorded.
+    #[serde(default)]
+    pub build: Option<String>,
     pub point: usize,
     /// The axis values (for people; the table takes them from the definition).
     pub values: Vec<serde_json::Value>,
@@ -802,6 +850,7 @@ fn finite(x: f64) -> Option<f64> {
 
 fn compute(
     sweep: &Sweep,
+    build: &str,
     fmus: &Fmus,
     point: &Point,
     prediction: Option<&Result<Vec<Prediction>, String>>,
@@ -809,6 +858,7 @@ fn compute(
     let t0 = Instant::now();
     let mut e = Entry {
         sweep: sweep.hash.clone(),
+        build: Some(build.to_owned()),
         point: point.index,
         values: sweep.values(point.index).into_iter().map(json_of).collect(),
         class: String::new(),
@@ -873,6 +923,7 @@ fn compute(
 /// points sharing plant and controller; `done` gets every entry as soon as it is ready.
 fn run_points(
     sweep: &Sweep,
+    build: &str,
     fmus: &Fmus,
     points: Vec<Point>,
     done: &(dyn Fn(Entry) -> Result<(), String> + Sync),
@@ -897,7 +948,7 @@ fn run_points(
             if stop.load(Ordering::Relaxed) {
                 return;
             }
-            let entry = compute(sweep, fmus, p, prediction.as_ref());
+            let entry = compute(sweep, build, fmus, p, prediction.as_ref());
             if let Err(m) = done(entry) {
                 stop.store(true, Ordering::Relaxed);
                 failed
@@ -926,6 +977,7 @@ pub struct Journal {
 pub fn read_journal(
     path: &Path,
     sweep: &Sweep,
+    build: &str,
     repair: bool,
 ) -> Result<BTreeMap<usize, Entry>, String> {
     let mut out = BTreeMap::new();
@@ -964,6 +1016,16 @@ pub fn read_journal(
                 sweep.hash
             ));
         }
+        if e.build.as_deref() != Some(build) {
+            return Err(format!(
+                "{}:{}: point {} was computed by another build ({}; now {build}): the FMUs \
+                 were rebuilt or jointdf changed since; --restart recomputes every point",
+                path.display(),
+                i + 1,
+                e.point,
+                e.build.as_deref().unwrap_or("not recorded"),
+            ));
+        }
         if e.point >= sweep.len() {
             return Err(format!(
                 "{}:{}: point {} is past the sweep's {} points",
@@ -979,16 +1041,47 @@ pub fn read_journal(
 }
 
 impl Journal {
+    /// Opens the journal for appending, locked against other `jointdf sweep` processes
+    /// (an advisory lock, released when the journal is dropped or the process ends).
     fn open(path: &Path) -> Result<Journal, String> {
         let file = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
             .open(path)
             .map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(format!(
+                    "{} is in use by another jointdf sweep: wait for it, or give this one \
+                     another --out",
+                    path.display()
+                ));
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(format!("cannot lock {}: {e}", path.display()));
+            }
+        }
         Ok(Journal {
             path: path.to_path_buf(),
             file: Mutex::new(file),
         })
+    }
+
+    /// Empties the journal and deletes the table and heat maps made from it.
+    fn clear(&self) -> Result<(), String> {
+        let f = self.file.lock().unwrap_or_else(|e| e.into_inner());
+        f.set_len(0)
+            .map_err(|e| format!("cannot empty {}: {e}", self.path.display()))?;
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        for name in ["sweep.csv", "heatmap.svg", "heatmap-df.svg"] {
+            match std::fs::remove_file(dir.join(name)) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(format!("cannot remove {}: {e}", dir.join(name).display())),
+            }
+        }
+        Ok(())
     }
 
     /// Appends one entry, in one write.
@@ -1190,14 +1283,8 @@ fn build_points(sweep: &Sweep, ks: &[usize]) -> Result<Vec<Point>, Failure> {
 /// Loads the FMUs the points need, so that a missing one fails before anything runs.
 fn load_fmus(fmu_dir: &Path, points: &[Point]) -> Result<Fmus, Failure> {
     let fmus = Fmus::new(fmu_dir);
-    let mut ids = BTreeSet::from(["Robot2R"]);
-    for p in points {
-        for j in &p.scenario.joints {
-            ids.insert(j.controller.model_identifier());
-        }
-    }
     // in parallel; a missing one is reported in this (sorted) order, as before
-    let ids: Vec<&str> = ids.into_iter().collect();
+    let ids: Vec<&str> = fmu_ids(points).into_iter().collect();
     fmus.preload(&ids).map_err(Failure::run)?;
     Ok(fmus)
 }
@@ -1211,6 +1298,8 @@ struct PlanAxis<'a> {
 #[derive(Serialize)]
 struct Plan<'a> {
     sweep: &'a str,
+    /// What computes the points ([`build_id`]): the entries of the workers must carry it.
+    build: &'a str,
     points: usize,
     joint: usize,
     axes: Vec<PlanAxis<'a>>,
@@ -1266,24 +1355,17 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if !args.point.is_empty() {
         return pool.install(|| run_single(&sweep, &fmu_dir, &args));
     }
-    if args.restart {
-        for f in ["sweep.jsonl", "sweep.csv", "heatmap.svg", "heatmap-df.svg"] {
-            match std::fs::remove_file(out.join(f)) {
-                Ok(()) => {}
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-                Err(e) => {
-                    return Err(Failure::run(format!(
-                        "cannot remove {}: {e}",
-                        out.join(f).display()
-                    )));
-                }
-            }
-        }
+    if args.restart && args.plan && journal_path.exists() {
+        // not while another sweep writes it
+        Journal::open(&journal_path)
+            .and_then(|j| j.clear())
+            .map_err(Failure::run)?;
     }
+    let all: Vec<usize> = (0..sweep.len()).collect();
+    let points = pool.install(|| build_points(&sweep, &all))?;
+    let build = build_id(&fmu_dir, &fmu_ids(&points)).map_err(Failure::run)?;
     if args.plan {
-        let done = read_journal(&journal_path, &sweep, false).map_err(Failure::usage)?;
-        let all: Vec<usize> = (0..sweep.len()).collect();
-        let points = pool.install(|| build_points(&sweep, &all))?;
+        let done = read_journal(&journal_path, &sweep, &build, false).map_err(Failure::usage)?;
         let mut groups: BTreeMap<Option<String>, Vec<usize>> = BTreeMap::new();
         for p in &points {
             groups.entry(p.prediction_key()).or_default().push(p.index);
@@ -1292,6 +1374,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         groups.sort();
         let plan = Plan {
             sweep: &sweep.hash,
+            build: &build,
             points: sweep.len(),
             joint: sweep.joint,
             axes: sweep
@@ -1334,17 +1417,22 @@ pub fn run(args: Args) -> Result<(), Failure> {
 
     std::fs::create_dir_all(&out)
         .map_err(|e| Failure::run(format!("cannot create {}: {e}", out.display())))?;
-    let before = read_journal(&journal_path, &sweep, true).map_err(Failure::usage)?;
-    let missing: Vec<usize> = (0..sweep.len())
-        .filter(|k| !before.contains_key(k))
+    // one process at a time per journal: held until the sweep's table is written
+    let journal = Journal::open(&journal_path).map_err(Failure::run)?;
+    if args.restart {
+        journal.clear().map_err(Failure::run)?;
+    }
+    let before = read_journal(&journal_path, &sweep, &build, true).map_err(Failure::usage)?;
+    let missing: Vec<Point> = points
+        .into_iter()
+        .filter(|p| !before.contains_key(&p.index))
         .collect();
     let from_journal = before.len();
     let computed = AtomicUsize::new(0);
     let t_compute = Instant::now();
     if !missing.is_empty() {
-        let points = pool.install(|| build_points(&sweep, &missing))?;
+        let points = missing;
         let fmus = load_fmus(&fmu_dir, &points)?;
-        let journal = Journal::open(&journal_path).map_err(Failure::run)?;
         let bar = crate::study::progress(sweep.len(), "points");
         bar.set_position(from_journal as u64);
         let done = |e: Entry| -> Result<(), String> {
@@ -1353,13 +1441,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
             bar.inc(1);
             Ok(())
         };
-        pool.install(|| run_points(&sweep, &fmus, points, &done))
+        pool.install(|| run_points(&sweep, &build, &fmus, points, &done))
             .map_err(Failure::run)?;
         bar.finish_and_clear();
     }
     let compute_seconds = t_compute.elapsed().as_secs_f64();
     let computed = computed.into_inner();
-    let entries = read_journal(&journal_path, &sweep, false).map_err(Failure::run)?;
+    let entries = read_journal(&journal_path, &sweep, &build, false).map_err(Failure::run)?;
     if entries.len() != sweep.len() {
         return Err(Failure::run(format!(
             "{} has {} of {} points after the run",
@@ -1434,7 +1522,8 @@ fn run_single(sweep: &Sweep, fmu_dir: &Path, args: &Args) -> Result<(), Failure>
             .insert(e.point, e);
         Ok(())
     };
-    run_points(sweep, &fmus, points, &done).map_err(Failure::run)?;
+    let build = build_id(fmu_dir, &fmu_ids(&points)).map_err(Failure::run)?;
+    run_points(sweep, &build, &fmus, points, &done).map_err(Failure::run)?;
     let results = results.into_inner().unwrap_or_else(|e| e.into_inner());
     let mut stdout = std::io::stdout().lock();
     let mut printed = BTreeSet::new();

@@ -212,3 +212,127 @@ fn errors_name_the_problem() {
     assert!(stderr(&o).contains("4 points"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The journal records what computed each point: a point of another build (an FMU
+/// rebuilt, another jointdf) is not mixed with new ones; `--restart` recomputes; the
+/// plan carries the build, and `--point` entries have it.
+#[test]
+fn a_journal_of_another_build_is_refused() {
+    let dir = tmp("sweep-build");
+    let f = small(&dir);
+    let out = dir.join("out");
+    ok(&jointdf(&[], &[&f, Path::new("--out"), &out]));
+    let journal = out.join("sweep.jsonl");
+    let text = std::fs::read_to_string(&journal).unwrap();
+    let first: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    let build = first["build"].as_str().unwrap().to_owned();
+    assert!(
+        build.starts_with("jointdf ") && build.contains(" fmus "),
+        "{build}"
+    );
+    let plan: serde_json::Value = serde_json::from_str(&ok(&jointdf(
+        &["--plan", "--json"],
+        &[&f, Path::new("--out"), &out],
+    )))
+    .unwrap();
+    assert_eq!(plan["build"], build.as_str());
+    let single: serde_json::Value =
+        serde_json::from_str(ok(&jointdf(&["--point", "1", "--json"], &[&f])).trim()).unwrap();
+    assert_eq!(single["build"], build.as_str());
+
+    // the same FMUs copied elsewhere: the same build (bytes, not paths)
+    let copy = dir.join("fmus");
+    std::fs::create_dir_all(&copy).unwrap();
+    for m in ["Robot2R", "VSC"] {
+        std::fs::copy(
+            fmu_dir().join(format!("{m}.fmu")),
+            copy.join(format!("{m}.fmu")),
+        )
+        .unwrap();
+    }
+    let mut c = Command::new(env!("CARGO_BIN_EXE_jointdf"));
+    let o = c
+        .args(["sweep", "--plan", "--json", "--fmu-dir"])
+        .arg(&copy)
+        .arg(&f)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let p: serde_json::Value = serde_json::from_str(&ok(&o)).unwrap();
+    assert_eq!(p["build"], build.as_str());
+    assert_eq!(p["done"].as_array().unwrap().len(), 4);
+
+    // one point of another build (as if VSC.fmu had been rebuilt since): refused, naming
+    // the line and what to do
+    let other = text.replacen(&build, "jointdf 0.0.9 fmus 0123456789abcdef", 1);
+    std::fs::write(&journal, &other).unwrap();
+    let o = jointdf(&[], &[&f, Path::new("--out"), &out]);
+    assert!(!o.status.success());
+    let m = stderr(&o);
+    assert!(
+        m.contains("sweep.jsonl:1:") && m.contains("another build") && m.contains("--restart"),
+        "{m}"
+    );
+    // a journal of before the build was recorded: the same
+    let old: String = text
+        .lines()
+        .map(|l| {
+            let mut e: serde_json::Value = serde_json::from_str(l).unwrap();
+            e.as_object_mut().unwrap().remove("build");
+            format!("{e}\n")
+        })
+        .collect();
+    std::fs::write(&journal, &old).unwrap();
+    let m = stderr(&jointdf(&[], &[&f, Path::new("--out"), &out]));
+    assert!(m.contains("not recorded"), "{m}");
+    // --restart recomputes every point
+    ok(&jointdf(&["--restart"], &[&f, Path::new("--out"), &out]));
+    let again = std::fs::read_to_string(&journal).unwrap();
+    assert_eq!(again.lines().count(), 4);
+    assert!(again.lines().all(|l| l.contains(&build)), "{again}");
+    // a rebuilt FMU is another build
+    std::fs::write(copy.join("VSC.fmu"), b"not the same bytes").unwrap();
+    let mut c = Command::new(env!("CARGO_BIN_EXE_jointdf"));
+    let o = c
+        .args(["sweep", "--plan", "--json", "--fmu-dir"])
+        .arg(&copy)
+        .arg(&f)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(stderr(&o).contains("another build"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// One process at a time per journal: a second sweep on a journal that is locked stops
+/// at once, saying so, and leaves the journal as it was.
+#[test]
+fn a_journal_in_use_is_refused() {
+    let dir = tmp("sweep-lock");
+    let f = small(&dir);
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let journal = out.join("sweep.jsonl");
+    let held = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&journal)
+        .unwrap();
+    held.lock().unwrap();
+    for extra in [&[][..], &["--restart"][..]] {
+        let o = jointdf(extra, &[&f, Path::new("--out"), &out]);
+        assert!(!o.status.success());
+        let m = stderr(&o);
+        assert!(m.contains("in use by another jointdf sweep"), "{m}");
+        assert_eq!(std::fs::read(&journal).unwrap().len(), 0);
+    }
+    held.unlock().unwrap();
+    ok(&jointdf(&[], &[&f, Path::new("--out"), &out]));
+    assert_eq!(
+        std::fs::read_to_string(&journal).unwrap().lines().count(),
+        4
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
