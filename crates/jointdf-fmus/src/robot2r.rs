@@ -2,9 +2,7 @@
 //! flexibility (MODEL.md sec. 1-2), on the physics of `jointdf_physics::robot`.
 
 use fmi2_export::{Causality::*, Events, Model, ModelInfo, StepOutcome, Variable};
-use jointdf_physics::robot::{
-    AdvanceError, JointMode, JointModel, Outputs, OutputsCache, Robot, RobotParams,
-};
+use jointdf_physics::robot::{AdvanceError, JointModel, Outputs, OutputsCache, Robot, RobotParams};
 use serde::{Deserialize, Serialize};
 
 /// Parameters, the two torques, and (after initialization) the simulated arm.
@@ -445,28 +443,8 @@ impl Model for Robot2R {
         if robot.params() != &self.params {
             return Err("the arm's parameters differ from the FMU's parameters".into());
         }
-        self.params.validate().map_err(|e| e.to_string())?;
         crate::check_magnitudes(self)?;
-        if !robot.time().is_finite() {
-            return Err(format!("the arm's time is {}", robot.time()));
-        }
-        for (j, (joint, mode)) in self.params.joints.iter().zip(robot.modes()).enumerate() {
-            use JointMode::*;
-            let possible = match joint.model {
-                JointModel::Rigid => mode == Rigid,
-                JointModel::Friction => matches!(mode, SlidingPos | SlidingNeg | Stuck),
-                JointModel::Backlash => matches!(mode, Free | ContactPos | ContactNeg),
-                JointModel::Flexible => mode == Flexible,
-            };
-            if !possible {
-                return Err(format!(
-                    "joint {}: mode {mode:?} is impossible for a {:?} joint",
-                    j + 1,
-                    joint.model
-                ));
-            }
-        }
-        Ok(())
+        robot.validate()
     }
 
     fn update_outputs(&mut self) {

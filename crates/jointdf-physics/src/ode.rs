@@ -282,6 +282,49 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
+    /// Checks a solver that was not built by [`new`](Self::new) and advanced by
+    /// [`integrate`](Self::integrate) (one restored from bytes): its settings those of
+    /// `Dopri5::new(rtol, atol, h_max)` with `max_steps`, and its memory what an
+    /// integration leaves (the next step size finite and >= 0, the previous error in
+    /// `[1e-4, 1]`, the derivative kept for the next step finite).
+    pub fn validate(&self, rtol: f64, atol: f64, h_max: f64, max_steps: u32) -> Result<(), String> {
+        let mut expected = Dopri5::new(rtol, atol, h_max);
+        expected.max_steps = max_steps;
+        let settings = |d: &Self| {
+            (
+                d.rtol.to_bits(),
+                d.atol.to_bits(),
+                d.h_max.to_bits(),
+                d.h_min.to_bits(),
+                d.max_steps,
+                d.event_samples,
+            )
+        };
+        if settings(self) != settings(&expected) {
+            return Err(format!(
+                "the solver's settings (rtol {}, atol {}, h_max {}, h_min {}, max_steps {}, \
+                 event_samples {}) are not those of the parameters",
+                self.rtol, self.atol, self.h_max, self.h_min, self.max_steps, self.event_samples
+            ));
+        }
+        if !(self.h_next.is_finite() && self.h_next >= 0.0) {
+            return Err(format!(
+                "the solver's next step size {} is not finite and >= 0",
+                self.h_next
+            ));
+        }
+        if !(1e-4..=1.0).contains(&self.err_old) {
+            return Err(format!(
+                "the solver's previous error {} is outside [1e-4, 1]",
+                self.err_old
+            ));
+        }
+        if self.fsal.is_some_and(|k| !all_finite(&k)) {
+            return Err("the solver's kept derivative is not finite".into());
+        }
+        Ok(())
+    }
+
     /// Forgets the step-size memory (the next call chooses an initial step again).
     pub fn reset_step_size(&mut self) {
         self.h_next = 0.0;
@@ -773,6 +816,57 @@ mod opt_array {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The memory check of `Dopri5::validate`: what integrations leave passes (a fresh
+    /// solver, one after rejected and accepted steps, one invalidated), each corruption
+    /// of the memory or a setting is refused, naming it.
+    #[test]
+    fn validate_checks_settings_and_memory() {
+        struct Decay;
+        impl OdeSystem<1> for Decay {
+            fn rhs(&self, _t: f64, x: &[f64; 1], dx: &mut [f64; 1]) {
+                dx[0] = -50.0 * x[0];
+            }
+        }
+        let fresh = Dopri5::<1>::new(1e-8, 1e-10, 0.01);
+        assert_eq!(fresh.validate(1e-8, 1e-10, 0.01, 100_000), Ok(()));
+        let mut s = fresh.clone();
+        let (mut t, mut x, mut budget) = (0.0, [1.0], 10_000);
+        for k in 1..=50 {
+            s.integrate(&Decay, &mut t, &mut x, k as f64 * 0.013, &mut budget);
+            assert_eq!(s.validate(1e-8, 1e-10, 0.01, 100_000), Ok(()), "after {k}");
+        }
+        s.invalidate();
+        assert_eq!(s.validate(1e-8, 1e-10, 0.01, 100_000), Ok(()));
+        let refused = |d: &Dopri5<1>, needle: &str| {
+            let e = d.validate(1e-8, 1e-10, 0.01, 100_000).unwrap_err();
+            assert!(e.contains(needle), "{needle}: {e}");
+        };
+        let mut bad = s.clone();
+        bad.h_next = -1e-3;
+        refused(&bad, "next step size");
+        bad.h_next = f64::INFINITY;
+        refused(&bad, "next step size");
+        let mut bad = s.clone();
+        bad.err_old = 0.5e-4;
+        refused(&bad, "previous error");
+        bad.err_old = f64::NAN;
+        refused(&bad, "previous error");
+        let mut bad = s.clone();
+        bad.fsal = Some([f64::NAN]);
+        refused(&bad, "kept derivative");
+        let mut bad = s.clone();
+        bad.h_min = 1e-3;
+        refused(&bad, "h_min 0.001");
+        assert!(
+            s.validate(1e-6, 1e-10, 0.01, 100_000).is_err(),
+            "another rtol"
+        );
+        assert!(
+            s.validate(1e-8, 1e-10, 0.01, 99).is_err(),
+            "another max_steps"
+        );
+    }
 
     /// A damped pendulum in the first two of four components, the last two inert
     /// (derivative +0.0, never read): with `ACTIVE = 2` the integrator skips them.

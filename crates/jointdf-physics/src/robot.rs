@@ -1105,6 +1105,55 @@ impl Robot {
         self.t
     }
 
+    /// Checks an arm that was not built by [`new_at`](Self::new_at) and advanced here
+    /// (one restored from bytes) for what those never give: invalid parameters, a time
+    /// or state component that is not finite, a mode impossible for its joint model, a
+    /// pending step cap or last torque that is not finite, a solver whose settings are not
+    /// the parameters' or whose memory no integration leaves.
+    pub fn validate(&self) -> Result<(), String> {
+        self.params.validate().map_err(|e| e.to_string())?;
+        if !self.t.is_finite() {
+            return Err(format!("the arm's time is {}", self.t));
+        }
+        const NAMES: [&str; 8] = [
+            "q1", "q2", "dq1", "dq2", "qm1 - q1", "qm2 - q2", "dqm1", "dqm2",
+        ];
+        if let Some(i) = self.hy.x.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "the arm's state {} = {} is not finite",
+                NAMES[i], self.hy.x[i]
+            ));
+        }
+        for (j, (joint, &mode)) in self.params.joints.iter().zip(&self.hy.modes).enumerate() {
+            use JointMode::*;
+            let possible = match joint.model {
+                JointModel::Rigid => mode == Rigid,
+                JointModel::Friction => matches!(mode, SlidingPos | SlidingNeg | Stuck),
+                JointModel::Backlash => matches!(mode, Free | ContactPos | ContactNeg),
+                JointModel::Flexible => mode == Flexible,
+            };
+            if !possible {
+                return Err(format!(
+                    "joint {}: mode {mode:?} is impossible for a {:?} joint",
+                    j + 1,
+                    joint.model
+                ));
+            }
+        }
+        if let Some(cap) = self.hy.cap
+            && !(cap.is_finite() && cap > 0.0)
+        {
+            return Err(format!("the pending step cap {cap} is not finite and > 0"));
+        }
+        if let Some(tau) = self.last_tau
+            && !tau.iter().all(|v| v.is_finite())
+        {
+            return Err(format!("the last torques {tau:?} are not finite"));
+        }
+        let s = &self.params.solver;
+        self.solver.validate(s.rtol, s.atol, s.h_max, s.max_steps)
+    }
+
     /// The parameters the robot was built with.
     pub fn params(&self) -> &RobotParams {
         &self.params
@@ -1550,6 +1599,79 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         }
+    }
+
+    /// `Robot::validate` accepts every state the arm reaches (every pair of joint models,
+    /// torques that make friction joints stick and slip and backlash joints hit), and
+    /// refuses each kind of corruption, naming it.
+    #[test]
+    fn validate_accepts_reached_states_and_refuses_corrupt_ones() {
+        let mut next = uniform(0x1234_5678_9abc_def1);
+        let mut reached = 0;
+        for m0 in MODELS {
+            for m1 in MODELS {
+                let mut p = RobotParams::default();
+                p.joints[0].model = m0;
+                p.joints[1].model = m1;
+                let mut r = Robot::new(p).unwrap();
+                assert_eq!(r.validate(), Ok(()), "{m0:?}/{m1:?} at start");
+                let mut tau = [0.0; 2];
+                for k in 1..=400 {
+                    if k % 40 == 0 {
+                        tau = [3.0 * next(), 3.0 * next()];
+                    }
+                    r.advance(k as f64 * 1e-3, tau).unwrap();
+                    assert_eq!(r.validate(), Ok(()), "{m0:?}/{m1:?} at step {k}");
+                    reached += 1;
+                }
+                if m0 == JointModel::Backlash && m1 == JointModel::Friction {
+                    let good = r.clone();
+                    let refused = |r: &Robot, needle: &str| {
+                        let e = r.validate().unwrap_err();
+                        assert!(e.contains(needle), "{needle}: {e}");
+                    };
+                    let mut bad = good.clone();
+                    bad.hy.x[3] = f64::NAN;
+                    refused(&bad, "dq2");
+                    let mut bad = good.clone();
+                    bad.hy.x[4] = f64::INFINITY;
+                    refused(&bad, "qm1 - q1");
+                    let mut bad = good.clone();
+                    bad.t = f64::NAN;
+                    refused(&bad, "time");
+                    let mut bad = good.clone();
+                    bad.hy.modes[0] = JointMode::Stuck;
+                    refused(
+                        &bad,
+                        "joint 1: mode Stuck is impossible for a Backlash joint",
+                    );
+                    let mut bad = good.clone();
+                    bad.hy.modes[1] = JointMode::Flexible;
+                    refused(&bad, "joint 2");
+                    let mut bad = good.clone();
+                    bad.hy.cap = Some(-1.0);
+                    refused(&bad, "step cap");
+                    let mut bad = good.clone();
+                    bad.last_tau = Some([0.0, f64::NAN]);
+                    refused(&bad, "last torques");
+                    let mut bad = good.clone();
+                    bad.params.m1 = -1.0;
+                    refused(&bad, "m1");
+                    let mut bad = good.clone();
+                    bad.solver.event_samples = 1_000_000_000;
+                    refused(&bad, "event_samples 1000000000");
+                    let mut bad = good.clone();
+                    bad.solver.max_steps += 1;
+                    refused(&bad, "settings");
+                    let mut bad = good.clone();
+                    bad.params.solver.rtol *= 0.5;
+                    refused(&bad, "settings");
+                    // the unchanged state still is fine
+                    assert_eq!(good.validate(), Ok(()));
+                }
+            }
+        }
+        assert_eq!(reached, 16 * 400);
     }
 
     /// The fast path of `Sys::rhs` (joints without modes) is bit-identical to the generic
