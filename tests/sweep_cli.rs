@@ -213,6 +213,18 @@ fn errors_name_the_problem() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `jointdf sweep SWEEP --plan --json --out OUT` with the FMUs of `fmus`.
+fn plan_from(fmus: &Path, sweep: &Path, out: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_jointdf"))
+        .args(["sweep", "--plan", "--json", "--fmu-dir"])
+        .arg(fmus)
+        .arg(sweep)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 /// The journal records what computed each point: a point of another build (an FMU
 /// rebuilt, another jointdf) is not mixed with new ones; `--restart` recomputes; the
 /// plan carries the build, and `--point` entries have it.
@@ -250,15 +262,7 @@ fn a_journal_of_another_build_is_refused() {
         )
         .unwrap();
     }
-    let mut c = Command::new(env!("CARGO_BIN_EXE_jointdf"));
-    let o = c
-        .args(["sweep", "--plan", "--json", "--fmu-dir"])
-        .arg(&copy)
-        .arg(&f)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = plan_from(&copy, &f, &out);
     let p: serde_json::Value = serde_json::from_str(&ok(&o)).unwrap();
     assert_eq!(p["build"], build.as_str());
     assert_eq!(p["done"].as_array().unwrap().len(), 4);
@@ -293,15 +297,7 @@ fn a_journal_of_another_build_is_refused() {
     assert!(again.lines().all(|l| l.contains(&build)), "{again}");
     // a rebuilt FMU is another build
     std::fs::write(copy.join("VSC.fmu"), b"not the same bytes").unwrap();
-    let mut c = Command::new(env!("CARGO_BIN_EXE_jointdf"));
-    let o = c
-        .args(["sweep", "--plan", "--json", "--fmu-dir"])
-        .arg(&copy)
-        .arg(&f)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = plan_from(&copy, &f, &out);
     assert!(stderr(&o).contains("another build"), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
