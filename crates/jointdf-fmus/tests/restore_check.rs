@@ -63,7 +63,8 @@ fn restored_arms_are_checked() {
         serde_json::to_value(j.snapshot().unwrap().model.robot).unwrap()
     );
 
-    let cases: [(&str, fn(&mut serde_json::Value)); 5] = [
+    type Edit = fn(&mut serde_json::Value);
+    let cases: [(&str, Edit); 5] = [
         ("mode Stuck is impossible for a Backlash joint", |r| {
             r["hy"]["modes"][1] = "Stuck".into()
         }),
