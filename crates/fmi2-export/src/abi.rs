@@ -432,6 +432,48 @@ pub unsafe extern "C" fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
 // ---------------------------------------------------------------------------------------
 // Getting and setting variable values
 
+/// The body of every fmi2Get{Real,Integer,Boolean,String}: the arrays of the call checked
+/// (`nvr` references in, `nvr` values out), `get` fills the values.
+#[inline(always)]
+unsafe fn get_values<M: Model, T>(
+    c: fmi2Component,
+    function: &'static str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut T,
+    get: impl FnOnce(&mut Component<M>, &[fmi2ValueReference], &mut [T]) -> FmiResult<()>,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, function, |comp| {
+            let vrs = slice(vr, nvr, "vr", function)?;
+            let out = slice_mut(value, nvr, "value", function)?;
+            get(comp, vrs, out)?;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+/// The body of every fmi2Set{Real,Integer,Boolean,String}: the arrays checked, `set`
+/// assigns them.
+#[inline(always)]
+unsafe fn set_values<M: Model, T>(
+    c: fmi2Component,
+    function: &'static str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const T,
+    set: impl FnOnce(&mut Component<M>, &[fmi2ValueReference], &[T]) -> FmiResult<()>,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, function, |comp| {
+            let vrs = slice(vr, nvr, "vr", function)?;
+            let vals = slice(value, nvr, "value", function)?;
+            set(comp, vrs, vals)?;
+            Ok(Status::Ok)
+        })
+    }
+}
+
 pub unsafe extern "C" fn get_real<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
@@ -440,11 +482,8 @@ pub unsafe extern "C" fn get_real<M: Model>(
 ) -> fmi2Status {
     const F: &str = "fmi2GetReal";
     unsafe {
-        call::<M>(c, F, |comp| {
-            let vrs = slice(vr, nvr, "vr", F)?;
-            let out = slice_mut(value, nvr, "value", F)?;
-            comp.inst.get_real(F, vrs, out)?;
-            Ok(Status::Ok)
+        get_values::<M, _>(c, F, vr, nvr, value, |comp, vrs, out| {
+            comp.inst.get_real(F, vrs, out)
         })
     }
 }
@@ -456,21 +495,13 @@ pub unsafe extern "C" fn get_integer<M: Model>(
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     const F: &str = "fmi2GetInteger";
+    let read = |v: &Value<M>, m: &M| match v {
+        Value::Integer(a) => Some((a.get)(m)),
+        _ => None,
+    };
     unsafe {
-        call::<M>(c, F, |comp| {
-            let vrs = slice(vr, nvr, "vr", F)?;
-            let out = slice_mut(value, nvr, "value", F)?;
-            comp.inst.get(
-                F,
-                Kind::Integer,
-                vrs,
-                |v, m| match v {
-                    Value::Integer(a) => Some((a.get)(m)),
-                    _ => None,
-                },
-                out,
-            )?;
-            Ok(Status::Ok)
+        get_values::<M, _>(c, F, vr, nvr, value, |comp, vrs, out| {
+            comp.inst.get(F, Kind::Integer, vrs, read, out)
         })
     }
 }
@@ -482,21 +513,13 @@ pub unsafe extern "C" fn get_boolean<M: Model>(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     const F: &str = "fmi2GetBoolean";
+    let read = |v: &Value<M>, m: &M| match v {
+        Value::Boolean(a) => Some(fmi2Boolean::from((a.get)(m))),
+        _ => None,
+    };
     unsafe {
-        call::<M>(c, F, |comp| {
-            let vrs = slice(vr, nvr, "vr", F)?;
-            let out = slice_mut(value, nvr, "value", F)?;
-            comp.inst.get(
-                F,
-                Kind::Boolean,
-                vrs,
-                |v, m| match v {
-                    Value::Boolean(a) => Some(fmi2Boolean::from((a.get)(m))),
-                    _ => None,
-                },
-                out,
-            )?;
-            Ok(Status::Ok)
+        get_values::<M, _>(c, F, vr, nvr, value, |comp, vrs, out| {
+            comp.inst.get(F, Kind::Boolean, vrs, read, out)
         })
     }
 }
@@ -508,21 +531,14 @@ pub unsafe extern "C" fn get_string<M: Model>(
     value: *mut fmi2String,
 ) -> fmi2Status {
     const F: &str = "fmi2GetString";
+    let read = |v: &Value<M>, m: &M| match v {
+        Value::String(a) => Some((a.get)(m)),
+        _ => None,
+    };
     unsafe {
-        call::<M>(c, F, |comp| {
-            let vrs = slice(vr, nvr, "vr", F)?;
-            let out = slice_mut(value, nvr, "value", F)?;
-            let mut strings = vec![String::new(); nvr];
-            comp.inst.get(
-                F,
-                Kind::String,
-                vrs,
-                |v, m| match v {
-                    Value::String(a) => Some((a.get)(m)),
-                    _ => None,
-                },
-                &mut strings,
-            )?;
+        get_values::<M, _>(c, F, vr, nvr, value, |comp, vrs, out| {
+            let mut strings = vec![String::new(); vrs.len()];
+            comp.inst.get(F, Kind::String, vrs, read, &mut strings)?;
             // The returned pointers stay valid until the next call on this instance.
             comp.strings = strings
                 .into_iter()
@@ -531,7 +547,7 @@ pub unsafe extern "C" fn get_string<M: Model>(
             for (slot, s) in out.iter_mut().zip(&comp.strings) {
                 *slot = s.as_ptr();
             }
-            Ok(Status::Ok)
+            Ok(())
         })
     }
 }
@@ -544,11 +560,8 @@ pub unsafe extern "C" fn set_real<M: Model>(
 ) -> fmi2Status {
     const F: &str = "fmi2SetReal";
     unsafe {
-        call::<M>(c, F, |comp| {
-            let vrs = slice(vr, nvr, "vr", F)?;
-            let vals = slice(value, nvr, "value", F)?;
-            comp.inst.set_real(F, vrs, vals)?;
-            Ok(Status::Ok)
+        set_values::<M, _>(c, F, vr, nvr, value, |comp, vrs, vals| {
+            comp.inst.set_real(F, vrs, vals)
         })
     }
 }
@@ -561,11 +574,8 @@ pub unsafe extern "C" fn set_integer<M: Model>(
 ) -> fmi2Status {
     const F: &str = "fmi2SetInteger";
     unsafe {
-        call::<M>(c, F, |comp| {
-            let vrs = slice(vr, nvr, "vr", F)?;
-            let vals = slice(value, nvr, "value", F)?;
-            comp.inst.set(F, vrs, vals, |&x| Typed::Integer(x))?;
-            Ok(Status::Ok)
+        set_values::<M, _>(c, F, vr, nvr, value, |comp, vrs, vals| {
+            comp.inst.set(F, vrs, vals, |&x| Typed::Integer(x))
         })
     }
 }
@@ -578,11 +588,8 @@ pub unsafe extern "C" fn set_boolean<M: Model>(
 ) -> fmi2Status {
     const F: &str = "fmi2SetBoolean";
     unsafe {
-        call::<M>(c, F, |comp| {
-            let vrs = slice(vr, nvr, "vr", F)?;
-            let vals = slice(value, nvr, "value", F)?;
-            comp.inst.set(F, vrs, vals, |&x| Typed::Boolean(x != 0))?;
-            Ok(Status::Ok)
+        set_values::<M, _>(c, F, vr, nvr, value, |comp, vrs, vals| {
+            comp.inst.set(F, vrs, vals, |&x| Typed::Boolean(x != 0))
         })
     }
 }
@@ -595,9 +602,7 @@ pub unsafe extern "C" fn set_string<M: Model>(
 ) -> fmi2Status {
     const F: &str = "fmi2SetString";
     unsafe {
-        call::<M>(c, F, |comp| {
-            let vrs = slice(vr, nvr, "vr", F)?;
-            let vals = slice(value, nvr, "value", F)?;
+        set_values::<M, _>(c, F, vr, nvr, value, |comp, vrs, vals| {
             let strings = vals
                 .iter()
                 .map(|&p| {
@@ -606,8 +611,7 @@ pub unsafe extern "C" fn set_string<M: Model>(
                     })
                 })
                 .collect::<FmiResult<Vec<_>>>()?;
-            comp.inst.set(F, vrs, &strings, Typed::clone)?;
-            Ok(Status::Ok)
+            comp.inst.set(F, vrs, &strings, Typed::clone)
         })
     }
 }
@@ -898,27 +902,47 @@ pub unsafe extern "C" fn get_status<M: Model>(
     }
 }
 
+/// The body of fmi2GetRealStatus and fmi2GetBooleanStatus: the one status kind each can
+/// give (`kind == given`, read by `read` into `value`); fmi2Discard for the others.
+#[inline(always)]
+unsafe fn status_value<M: Model, T>(
+    c: fmi2Component,
+    function: &'static str,
+    kind: fmi2StatusKind,
+    given: fmi2StatusKind,
+    why: &'static str,
+    value: *mut T,
+    read: impl FnOnce(&Instance<M>) -> FmiResult<T>,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, function, |comp| {
+            if kind != given {
+                return Err(comp.inst.unavailable_status(function, kind, why));
+            }
+            if value.is_null() {
+                return Err(FmiError::error(format!("{function}: value is NULL")));
+            }
+            *value = read(&comp.inst)?;
+            Ok(Status::Ok)
+        })
+    }
+}
+
 pub unsafe extern "C" fn get_real_status<M: Model>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetRealStatus";
     unsafe {
-        call::<M>(c, F, |comp| {
-            if kind != fmi2StatusKind_fmi2LastSuccessfulTime {
-                return Err(comp.inst.unavailable_status(
-                    F,
-                    kind,
-                    "the only Real status is fmi2LastSuccessfulTime",
-                ));
-            }
-            if value.is_null() {
-                return Err(FmiError::error(format!("{F}: value is NULL")));
-            }
-            *value = comp.inst.last_successful_time()?;
-            Ok(Status::Ok)
-        })
+        status_value::<M, _>(
+            c,
+            "fmi2GetRealStatus",
+            kind,
+            fmi2StatusKind_fmi2LastSuccessfulTime,
+            "the only Real status is fmi2LastSuccessfulTime",
+            value,
+            Instance::last_successful_time,
+        )
     }
 }
 
@@ -942,22 +966,16 @@ pub unsafe extern "C" fn get_boolean_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetBooleanStatus";
     unsafe {
-        call::<M>(c, F, |comp| {
-            if kind != fmi2StatusKind_fmi2Terminated {
-                return Err(comp.inst.unavailable_status(
-                    F,
-                    kind,
-                    "the only Boolean status is fmi2Terminated",
-                ));
-            }
-            if value.is_null() {
-                return Err(FmiError::error(format!("{F}: value is NULL")));
-            }
-            *value = fmi2Boolean::from(comp.inst.terminated_status()?);
-            Ok(Status::Ok)
-        })
+        status_value::<M, _>(
+            c,
+            "fmi2GetBooleanStatus",
+            kind,
+            fmi2StatusKind_fmi2Terminated,
+            "the only Boolean status is fmi2Terminated",
+            value,
+            |inst| inst.terminated_status().map(fmi2Boolean::from),
+        )
     }
 }
 
