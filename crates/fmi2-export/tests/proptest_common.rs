@@ -75,20 +75,29 @@ pub fn callbacks() -> Box<sys::fmi2CallbackFunctions> {
     })
 }
 
+/// A new Co-Simulation instance of `M` with a unique name (`<model>-<tag>-<n>`), and
+/// the callbacks it was given (which must outlive it).
+pub fn instantiate<M: Model>(
+    tag: &str,
+) -> (sys::fmi2Component, String, Box<sys::fmi2CallbackFunctions>) {
+    let cb = callbacks();
+    let name = format!(
+        "{}-{tag}-{}",
+        M::info().model_identifier,
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    );
+    let n = CString::new(name.clone()).unwrap();
+    let guid = CString::new(fmi2_export::description::guid::<M>()).unwrap();
+    let c = unsafe {
+        abi::instantiate::<M>(n.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &*cb, 0, 0)
+    };
+    assert!(!c.is_null(), "instantiate failed: {:?}", take_logs(&name));
+    (c, name, cb)
+}
+
 impl<M: Model> Fmu<M> {
     pub fn new(tag: &str) -> Self {
-        let cb = callbacks();
-        let name = format!(
-            "{}-{tag}-{}",
-            M::info().model_identifier,
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        );
-        let n = CString::new(name.clone()).unwrap();
-        let guid = CString::new(fmi2_export::description::guid::<M>()).unwrap();
-        let c = unsafe {
-            abi::instantiate::<M>(n.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &*cb, 0, 0)
-        };
-        assert!(!c.is_null(), "instantiate failed: {:?}", take_logs(&name));
+        let (c, name, cb) = instantiate::<M>(tag);
         Fmu {
             c,
             name,

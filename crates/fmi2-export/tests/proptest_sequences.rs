@@ -20,8 +20,7 @@
 //! value read must be bit-identical (determinism, and independence of instances).
 #![allow(unsafe_code)]
 
-use std::ffi::{CString, c_char};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::ffi::c_char;
 
 use fmi_sys::fmi2 as sys;
 use fmi2_export::{Causality, Model, Value, Variability, Variable, abi};
@@ -30,15 +29,13 @@ use proptest::prelude::*;
 
 mod proptest_common;
 
-use proptest_common::{callbacks, take_logs};
+use proptest_common::take_logs;
 
 const OK: u32 = sys::fmi2Status_fmi2OK;
 const DISCARD: u32 = sys::fmi2Status_fmi2Discard;
 const ERROR: u32 = sys::fmi2Status_fmi2Error;
 const LAST_SUCCESSFUL_TIME: u32 = sys::fmi2StatusKind_fmi2LastSuccessfulTime;
 const TERMINATED: u32 = sys::fmi2StatusKind_fmi2Terminated;
-
-static COUNTER: AtomicUsize = AtomicUsize::new(0);
 
 // ---------------------------------------------------------- the reference machine
 
@@ -512,18 +509,7 @@ type R<T> = Result<T, String>;
 
 impl<M: Spec> Harness<M> {
     fn new(tag: &str) -> Self {
-        let cb = callbacks();
-        let name = format!(
-            "{}-{tag}-{}",
-            M::info().model_identifier,
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        );
-        let n = CString::new(name.clone()).unwrap();
-        let guid = CString::new(fmi2_export::description::guid::<M>()).unwrap();
-        let c = unsafe {
-            abi::instantiate::<M>(n.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &*cb, 0, 0)
-        };
-        assert!(!c.is_null(), "instantiate failed: {:?}", take_logs(&name));
+        let (c, name, cb) = proptest_common::instantiate::<M>(tag);
         Harness {
             c,
             name,
