@@ -58,27 +58,13 @@ TESTS = Path(__file__).resolve().parent
 if str(TESTS) not in sys.path:
     sys.path.insert(0, str(TESTS))
 
-REPO = TESTS.parent
 
+# the shared logger, Instance, run_isolated; and the FMU directory, whose FMUs (Robot2R
+# among them) it checks for at import: a missing one skips (fails under CI) this module too
+import test_fmus as base  # noqa: E402
 
-def _fmu_dir() -> Path:
-    """As test_fmus.py: $JOINTDF_FMU_DIR, else $CARGO_TARGET_DIR/fmu, else target/fmu."""
-    if os.environ.get("JOINTDF_FMU_DIR"):
-        return Path(os.environ["JOINTDF_FMU_DIR"])
-    if os.environ.get("CARGO_TARGET_DIR"):
-        return (REPO / os.environ["CARGO_TARGET_DIR"]) / "fmu"
-    return REPO / "target" / "fmu"
+ROBOT_FMU = base.FMU_PATHS["Robot2R"]
 
-
-ROBOT_FMU = _fmu_dir() / "Robot2R.fmu"
-if not ROBOT_FMU.is_file():
-    _reason = (f"FMU file missing: {ROBOT_FMU}; build it with `cargo run --release -p fmu-build` "
-               "(or run scripts/test.sh)")
-    if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
-        pytest.fail(f"{_reason} [CI is set: a missing FMU is a failure]", pytrace=False)
-    pytest.skip(_reason, allow_module_level=True)
-
-import test_fmus as base  # noqa: E402  (the shared logger, Instance, run_isolated)
 from fmpy import extract, read_model_description, simulate_fmu  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import (  # noqa: E402
