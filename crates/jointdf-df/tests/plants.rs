@@ -362,3 +362,42 @@ fn parallel_map_equals_sequential_evaluation() {
         }
     }
 }
+
+/// Why the DF misses the backlash loops' small cycles (claim 3): under a sinusoidal
+/// torque the link of the free backlash joint either stays at rest (the motor swings
+/// inside the play, below the threshold `T = J_M w^2 h / 2`) or moves with at least
+/// ~0.3 h: the forced response jumps at the threshold, so link amplitudes in between have
+/// no DF. Also the scaling law of a plant whose only length is `h` and whose only forces
+/// are inertial: the amplitude depends on `T / (J_M w^2 h)` alone, not on `w`.
+#[test]
+fn backlash_forced_response_jumps_at_the_contact_threshold() {
+    let h = 0.018;
+    for eps in [0.0, 0.5, 0.8, 1.0] {
+        let p = backlash(h, eps, Numerics::default());
+        for w in [2.0, 15.6] {
+            let thr = 5.0 * w * w * h / 2.0;
+            let below = p.at_torque(0.999 * thr, w).unwrap();
+            assert!(!below.moving, "eps {eps}, w {w}: moves below the threshold");
+            for f in [1.001, 1.01, 1.1, 1.5] {
+                let pt = p.at_torque(f * thr, w).unwrap();
+                assert!(
+                    pt.moving && pt.amplitude > 0.28 * h,
+                    "eps {eps}, w {w}, T = {f} x threshold: amplitude {} ({} h)",
+                    pt.amplitude,
+                    pt.amplitude / h
+                );
+            }
+        }
+    }
+    // the scaling law, where the response is periodic
+    let p = backlash(h, 0.8, Numerics::default());
+    let at = |w: f64| p.at_torque(1.2 * 5.0 * w * w * h / 2.0, w).unwrap();
+    let (slow, fast) = (at(2.0), at(69.0));
+    assert!(slow.periodic && fast.periodic);
+    assert!(
+        (slow.amplitude / fast.amplitude - 1.0).abs() < 1e-3,
+        "{} vs {}",
+        slow.amplitude,
+        fast.amplitude
+    );
+}
