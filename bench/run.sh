@@ -20,25 +20,13 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 repo=$(pwd)
 
-die() {
-    echo "bench/run.sh: $*" >&2
-    exit 2
-}
-
-command -v cargo >/dev/null 2>&1 || die "cargo not found: install Rust >= 1.89 (https://rustup.rs)"
-command -v cc >/dev/null 2>&1 || die "no C compiler/linker (cc) found: apt-get install -y gcc libc6-dev"
-have_libclang() {
-    [ -n "${LIBCLANG_PATH:-}" ] && compgen -G "${LIBCLANG_PATH}/libclang*.so*" >/dev/null && return 0
-    ldconfig -p 2>/dev/null | grep -q 'libclang[-.0-9]*\.so' && return 0
-    compgen -G '/usr/lib/llvm-*/lib/libclang*.so*' >/dev/null && return 0
-    compgen -G '/usr/lib/*/libclang*.so*' >/dev/null && return 0
-    return 1
-}
-have_libclang || die "libclang not found (bindgen of the fmi crate needs it): apt-get install -y libclang-dev"
-python=${PYTHON:-python3}
-command -v "$python" >/dev/null 2>&1 || die "$python not found: apt-get install -y python3 python3-venv (Python >= 3.11)"
-"$python" -c 'import sys; sys.exit(sys.version_info < (3, 11))' \
-    || die "$python is $("$python" -c 'import platform; print(platform.python_version())'), the benchmark needs Python >= 3.11"
+script=bench/run.sh
+# shellcheck source=scripts/prereq.sh
+. scripts/prereq.sh
+need_rust
+need_cc
+need_libclang
+need_python "the benchmark needs"
 
 # ------------------------------------------------------------------------- venv
 # The venv of scripts/test.sh (.venv, from tests/requirements.txt). Its stamp belongs to
@@ -46,8 +34,7 @@ command -v "$python" >/dev/null 2>&1 || die "$python not found: apt-get install 
 # cannot import what the benchmark needs (pip install -r is idempotent).
 venv="$repo/.venv"
 if ! "$venv/bin/python" -c 'import sys; sys.exit(sys.version_info < (3, 11))' >/dev/null 2>&1; then
-    "$python" -c 'import venv, ensurepip' >/dev/null 2>&1 \
-        || die "$python cannot create a venv (no venv/ensurepip module): apt-get install -y python3-venv"
+    need_venv_module
     echo "==> creating .venv with $python"
     rm -rf "$venv"
     "$python" -m venv "$venv" || die "could not create .venv with $python -m venv"

@@ -21,40 +21,24 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 repo=$(pwd)
 
-die() {
-    echo "scripts/test.sh: $*" >&2
-    exit 2
-}
+script=scripts/test.sh
+# shellcheck source=scripts/prereq.sh
+. scripts/prereq.sh
 
 # ---------------------------------------------------------------- prerequisites
-command -v cargo >/dev/null 2>&1 \
-    || die "cargo not found: install Rust >= 1.89 (https://rustup.rs)"
+need_rust
 cargo fmt --version >/dev/null 2>&1 \
     || die "rustfmt not found: rustup component add rustfmt"
 cargo clippy --version >/dev/null 2>&1 \
     || die "clippy not found: rustup component add clippy"
-command -v cc >/dev/null 2>&1 \
-    || die "no C compiler/linker (cc) found: apt-get install -y gcc libc6-dev"
-have_libclang() {
-    [ -n "${LIBCLANG_PATH:-}" ] && compgen -G "${LIBCLANG_PATH}/libclang*.so*" >/dev/null && return 0
-    ldconfig -p 2>/dev/null | grep -q 'libclang[-.0-9]*\.so' && return 0
-    compgen -G '/usr/lib/llvm-*/lib/libclang*.so*' >/dev/null && return 0
-    compgen -G '/usr/lib/*/libclang*.so*' >/dev/null && return 0
-    return 1
-}
-have_libclang \
-    || die "libclang not found (bindgen of the fmi crate needs it): apt-get install -y libclang-dev"
+need_cc
+need_libclang
 have_valgrind=0
 command -v valgrind >/dev/null 2>&1 && have_valgrind=1
 [ "$have_valgrind" -eq 1 ] || [ -z "${CI:-}" ] \
     || die "valgrind not found (CI runs the C importer under memcheck): apt-get install -y valgrind"
-python=${PYTHON:-python3}
-command -v "$python" >/dev/null 2>&1 \
-    || die "$python not found: apt-get install -y python3 python3-venv (Python >= 3.11)"
-"$python" -c 'import sys; sys.exit(sys.version_info < (3, 11))' \
-    || die "$python is $("$python" -c 'import platform; print(platform.python_version())'), the tests need Python >= 3.11"
-"$python" -c 'import venv, ensurepip' >/dev/null 2>&1 \
-    || die "$python cannot create a venv (no venv/ensurepip module): apt-get install -y python3-venv"
+need_python "the tests need"
+need_venv_module
 
 # ------------------------------------------------------------------------- venv
 # Reused while it runs the same Python as $python; reinstalled when

@@ -17,18 +17,10 @@ use fmi::traits::{FmiImport, FmiInstance, FmiStatus};
 
 const TOL: f64 = 1e-12;
 
+mod common;
+
 fn fmu_path(name: &str) -> PathBuf {
-    // where fmu-build writes them: $CARGO_TARGET_DIR/fmu, or target/fmu
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let dir = match (
-        std::env::var_os("JOINTDF_FMU_DIR"),
-        std::env::var_os("CARGO_TARGET_DIR"),
-    ) {
-        (Some(dir), _) => PathBuf::from(dir),
-        (None, Some(target)) => root.join(target).join("fmu"),
-        (None, None) => root.join("target/fmu"),
-    };
-    let path = dir.join(format!("{name}.fmu"));
+    let path = common::fmu_dir().join(format!("{name}.fmu"));
     assert!(
         path.is_file(),
         "{} is missing: build the FMUs first with `cargo run --release -p fmu-build`",
