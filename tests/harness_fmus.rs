@@ -4,6 +4,7 @@
 //! The FMUs are built by `cargo run --release -p fmu-build` (scripts/test.sh does it
 //! first) into `$CARGO_TARGET_DIR/fmu` or `target/fmu`; `JOINTDF_FMU_DIR` overrides.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Barrier};
 
@@ -218,6 +219,23 @@ fn default_roots_give_the_same_run_as_the_temporary_directory() {
     );
 }
 
+/// Writes to `path` a copy of VSC.fmu with one more (deflated) entry `name`, its
+/// contents written by `fill`.
+fn vsc_with_entry(path: &Path, name: &str, fill: impl FnOnce(&mut zip::ZipWriter<std::fs::File>)) {
+    let mut src =
+        zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("VSC.fmu")).unwrap()).unwrap();
+    let mut out = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    for i in 0..src.len() {
+        out.raw_copy_file(src.by_index(i).unwrap()).unwrap();
+    }
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .large_file(false);
+    out.start_file(name, opts).unwrap();
+    fill(&mut out);
+    out.finish().unwrap();
+}
+
 /// An archive too large for RAM (over RAM_UNZIP_LIMIT unzipped) skips /dev/shm.
 #[test]
 fn large_archives_are_not_unzipped_into_ram() {
@@ -226,27 +244,17 @@ fn large_archives_are_not_unzipped_into_ram() {
         eprintln!("no /dev/shm: nothing to check");
         return;
     }
-    use std::io::Write;
     let dir = dir_with("large", &[]);
     let big = dir.join("VSC.fmu");
     // VSC.fmu plus a resource of RAM_UNZIP_LIMIT + 1 zero bytes (deflated: small)
-    let mut src =
-        zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("VSC.fmu")).unwrap()).unwrap();
-    let mut out = zip::ZipWriter::new(std::fs::File::create(&big).unwrap());
-    for i in 0..src.len() {
-        out.raw_copy_file(src.by_index(i).unwrap()).unwrap();
-    }
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .large_file(false);
-    out.start_file("resources/zeros.bin", opts).unwrap();
-    let chunk = vec![0u8; 1 << 20];
-    let limit = jointdf::harness::fmu::RAM_UNZIP_LIMIT as usize;
-    for _ in 0..limit / chunk.len() {
-        out.write_all(&chunk).unwrap();
-    }
-    out.write_all(&[0]).unwrap();
-    out.finish().unwrap();
+    vsc_with_entry(&big, "resources/zeros.bin", |out| {
+        let chunk = vec![0u8; 1 << 20];
+        let limit = jointdf::harness::fmu::RAM_UNZIP_LIMIT as usize;
+        for _ in 0..limit / chunk.len() {
+            out.write_all(&chunk).unwrap();
+        }
+        out.write_all(&[0]).unwrap();
+    });
     let tmp = dir.join("disk");
     std::fs::create_dir_all(&tmp).unwrap();
     let fmu = Fmu::load_in(&big, &[shm.clone(), tmp.clone()]).unwrap();
@@ -263,19 +271,11 @@ fn large_archives_are_not_unzipped_into_ram() {
 /// written outside it.
 #[test]
 fn entries_outside_the_unzip_directory_are_refused() {
-    use std::io::Write;
     let dir = dir_with("slip", &[]);
     let evil = dir.join("Evil.fmu");
-    let mut src =
-        zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("VSC.fmu")).unwrap()).unwrap();
-    let mut out = zip::ZipWriter::new(std::fs::File::create(&evil).unwrap());
-    for i in 0..src.len() {
-        out.raw_copy_file(src.by_index(i).unwrap()).unwrap();
-    }
-    out.start_file("../escaped.txt", zip::write::SimpleFileOptions::default())
-        .unwrap();
-    out.write_all(b"outside").unwrap();
-    out.finish().unwrap();
+    vsc_with_entry(&evil, "../escaped.txt", |out| {
+        out.write_all(b"outside").unwrap()
+    });
     let root = dir.join("root");
     std::fs::create_dir_all(&root).unwrap();
     let err = Fmu::load_in(&evil, std::slice::from_ref(&root))

@@ -94,8 +94,14 @@ fn roots_from(
         }
     }
     roots.push(std::env::temp_dir());
-    roots.dedup();
-    roots
+    // each directory once, at its last place (the temporary directory stays the fallback)
+    let mut once: Vec<PathBuf> = Vec::new();
+    for r in roots.into_iter().rev() {
+        if !once.contains(&r) {
+            once.insert(0, r);
+        }
+    }
+    once
 }
 
 /// Whether `root` is one of the RAM-backed directories [`unzip_roots`] prefers.
@@ -253,10 +259,16 @@ impl Fmu {
         let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes.as_slice()))
             .map_err(|e| bad(e.to_string()))?;
         let size = archive.decompressed_size().unwrap_or(u128::MAX);
+        let failed = failed_roots();
+        // the last root is the fallback whatever it is
         let usable: Vec<&PathBuf> = roots
             .iter()
-            .filter(|r| size <= RAM_UNZIP_LIMIT || !is_ram_root(r))
-            .filter(|r| !failed_roots().contains(r))
+            .enumerate()
+            .filter(|&(i, r)| {
+                i + 1 == roots.len()
+                    || ((size <= RAM_UNZIP_LIMIT || !is_ram_root(r)) && !failed.contains(r))
+            })
+            .map(|(_, r)| r)
             .collect();
         let mut last_error = String::from("no directory to unzip into");
         let mut unzipped = None;
@@ -280,20 +292,19 @@ impl Fmu {
                         .lock()
                         .unwrap_or_else(|p| p.into_inner())
                         .append(&mut no_library);
-                    unzipped = Some((import, xml, Some(library)));
+                    unzipped = Some((import, xml, id, Some(library)));
                     break;
                 }
                 Err(_) => {
                     no_library.push(root.clone());
-                    unzipped = Some((import, xml, None));
+                    unzipped = Some((import, xml, id, None));
                 }
             }
         }
-        let Some((import, xml, library)) = unzipped else {
+        let Some((import, xml, model_identifier, library)) = unzipped else {
             return Err(bad(last_error));
         };
         let md = import.model_description();
-        let model_identifier = model_identifier(&import).map_err(bad)?;
         let vars: Vec<Var> = md
             .model_variables
             .variables
@@ -626,7 +637,14 @@ mod tests {
             roots_from(None, Some(here.join("no such dir").into()), true),
             vec![shm, tmp.clone()]
         );
-        // the same directory twice is tried once
-        assert_eq!(roots_from(None, Some(tmp.clone().into()), false), vec![tmp]);
+        // the same directory twice is tried once, at its last place
+        assert_eq!(
+            roots_from(None, Some(tmp.clone().into()), false),
+            vec![tmp.clone()]
+        );
+        assert_eq!(
+            roots_from(None, Some(tmp.clone().into()), true),
+            vec![PathBuf::from(SHM), tmp]
+        );
     }
 }
