@@ -23,10 +23,10 @@ repo=$(pwd)
 script=bench/run.sh
 # shellcheck source=scripts/prereq.sh
 . scripts/prereq.sh
-need_rust
-need_cc
-need_libclang
-need_python "the benchmark needs"
+need rust
+need cc
+need libclang
+need python "the benchmark needs"
 
 # ------------------------------------------------------------------------- venv
 # The venv of scripts/test.sh (.venv, from tests/requirements.txt). Its stamp belongs to
@@ -34,7 +34,7 @@ need_python "the benchmark needs"
 # cannot import what the benchmark needs (pip install -r is idempotent).
 venv="$repo/.venv"
 if ! "$venv/bin/python" -c 'import sys; sys.exit(sys.version_info < (3, 11))' >/dev/null 2>&1; then
-    need_venv_module
+    need venv
     echo "==> creating .venv with $python"
     rm -rf "$venv"
     "$python" -m venv "$venv" || die "could not create .venv with $python -m venv"

@@ -6,8 +6,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 script=scripts/study.sh
 # shellcheck source=scripts/prereq.sh
 . scripts/prereq.sh
-need_rust
-need_cc
-need_libclang
+need rust
+need cc
+need libclang
 cargo run --release -q -p fmu-build
 exec cargo run --release -q -p jointdf -- study "$@"

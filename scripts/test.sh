@@ -5,7 +5,8 @@
 #    when one is missing;
 # 2. creates or updates .venv (at the repository root) from tests/requirements.txt,
 #    reinstalling only when that file (or the Python version) changed;
-# 3. runs, in this order: cargo fmt --check, cargo clippy -D warnings, the FMU build,
+# 3. runs, in this order: the tests of the prerequisite checks (scripts/test_prereq.sh),
+#    cargo fmt --check, cargo clippy -D warnings, the FMU build,
 #    cargo test (release), pytest on tests/, the soak test (1e6 steps in constant
 #    memory), the C importer tests/c/cosim.c (built against the official FMI 2.0
 #    headers of the fmpy wheel) on the unpacked FMUs, natively (threads) and under
@@ -26,19 +27,17 @@ script=scripts/test.sh
 . scripts/prereq.sh
 
 # ---------------------------------------------------------------- prerequisites
-need_rust
+need rust
 cargo fmt --version >/dev/null 2>&1 \
     || die "rustfmt not found: rustup component add rustfmt"
 cargo clippy --version >/dev/null 2>&1 \
     || die "clippy not found: rustup component add clippy"
-need_cc
-need_libclang
-have_valgrind=0
-command -v valgrind >/dev/null 2>&1 && have_valgrind=1
-[ "$have_valgrind" -eq 1 ] || [ -z "${CI:-}" ] \
-    || die "valgrind not found (CI runs the C importer under memcheck): apt-get install -y valgrind"
-need_python "the tests need"
-need_venv_module
+need cc
+need libclang
+valgrind_ok=0
+have_valgrind && valgrind_ok=1
+[ "$valgrind_ok" -eq 1 ] || [ -z "${CI:-}" ] || need valgrind
+need python "the tests need"
 
 # ------------------------------------------------------------------------- venv
 # Reused while it runs the same Python as $python; reinstalled when
@@ -52,6 +51,7 @@ want="$({ cat tests/requirements.txt; cat python/*/pyproject.toml 2>/dev/null ||
     | sha256sum | cut -d' ' -f1) $base_version"
 if [ "$(pyver "$venv/bin/python")" != "$base_version" ]; then
     [ -e "$venv" ] && echo "==> .venv does not run $python ($base_version): recreating it"
+    need venv
     rm -rf "$venv"
     "$python" -m venv "$venv" || die "could not create .venv with $python -m venv"
 fi
@@ -138,6 +138,7 @@ c_importer() { # c_importer native|valgrind
 }
 
 t_start=$SECONDS
+step "prerequisite checks" bash scripts/test_prereq.sh || true
 step "cargo fmt --check" cargo fmt --all -- --check || true
 step "cargo clippy" cargo clippy --workspace --all-targets -- -D warnings || true
 if step "FMU build" cargo run --release -p fmu-build; then
@@ -146,7 +147,7 @@ if step "FMU build" cargo run --release -p fmu-build; then
     step "soak" cargo test --release -p fmi2-export --test proptest_soak -- --ignored soak \
         || true
     step "C importer" c_importer native || true
-    if [ "$have_valgrind" -eq 1 ]; then
+    if [ "$valgrind_ok" -eq 1 ]; then
         step "C importer valgrind" c_importer valgrind || true
     else
         skipped "C importer valgrind" "no valgrind: apt-get install -y valgrind"
