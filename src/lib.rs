@@ -1,5 +1,5 @@
 #![doc = include_str!("../README.md")]
 #![forbid(unsafe_code)]
 pub mod charts;
-pub mod classify;
-pub mod harness;
+pub use jointdf_harness as harness;
+pub use jointdf_harness::classify;

@@ -1,7 +1,6 @@
-//! The `jointdf` command line (clap). Each subcommand is one function in its own module,
-//! `run(Args) -> Result<(), Failure>`: `simulate` (src/simulate_cli.rs), `study`
-//! (src/study.rs), `df` (src/df_cli.rs), `predict` (src/predict_cli.rs), `sweep`
-//! (src/sweep.rs). A subcommand that is not built yet says so and exits with status 2.
+//! The `jointdf` command line (clap). Each subcommand is one module of `src/cli/` with
+//! `run(Args) -> Result<(), Failure>`: `simulate`, `study`, `df`, `predict`, `sweep`.
+//! A subcommand that is not built yet says so and exits with status 2.
 //!
 //! Exit status: 0 success, 1 a failed run (an FMU error, a missing FMU, a file that
 //! cannot be written), 2 a usage error (bad arguments, a malformed scenario, a command
@@ -12,11 +11,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-mod df_cli;
-mod predict_cli;
-mod simulate_cli;
-mod study;
-mod sweep;
+mod cli;
+
+use cli::{df, predict, simulate, study, sweep};
 
 /// Limit cycles of robots with nonlinear joints: FMI 2.0 FMUs, co-simulation and
 /// describing functions. The FMUs are built by: cargo run --release -p fmu-build
@@ -32,11 +29,11 @@ enum Command {
     /// The whole paper reproduced: DIR/report.md, DIR/results.json and the figures
     Study(study::Args),
     /// One closed-loop co-simulation of the FMUs from a scenario file
-    Simulate(simulate_cli::Args),
+    Simulate(simulate::Args),
     /// Describing functions of a controller or a plant
-    Df(df_cli::Args),
+    Df(df::Args),
     /// Limit-cycle predictions for one plant/controller pair
-    Predict(predict_cli::Args),
+    Predict(predict::Args),
     /// A scenario over a grid of parameters, in parallel, resumable: DIR/sweep.csv
     #[command(long_about = sweep::HELP)]
     Sweep(sweep::Args),
@@ -78,9 +75,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let (name, result) = match cli.command {
         Command::Study(args) => ("study", study::run(args)),
-        Command::Simulate(args) => ("simulate", simulate_cli::run(args)),
-        Command::Df(args) => ("df", df_cli::run(args)),
-        Command::Predict(args) => ("predict", predict_cli::run(args)),
+        Command::Simulate(args) => ("simulate", simulate::run(args)),
+        Command::Df(args) => ("df", df::run(args)),
+        Command::Predict(args) => ("predict", predict::run(args)),
         Command::Sweep(args) => ("sweep", sweep::run(args)),
     };
     match result {

@@ -8,6 +8,7 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError, TryLockError};
 use std::time::{Duration, Instant};
 
 use fmi::fmi2::schema::Causality;
+use jointdf_util::closest;
 
 use super::fmu::{Fmu, Slave, Var, VarType};
 use super::{ControllerKind, Error, LoopMode, Master, Scenario, Value, fmulog};
@@ -293,19 +294,6 @@ pub fn run_partial(
 }
 
 // ------------------------------------------------------------------------ setup
-fn closest<'a>(name: &str, candidates: &[&'a str]) -> Vec<&'a str> {
-    let mut scored: Vec<(f64, &str)> = candidates
-        .iter()
-        .map(|c| {
-            let a = name.to_lowercase();
-            let b = c.to_lowercase();
-            (strsim::jaro_winkler(&a, &b), *c)
-        })
-        .collect();
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(b.1)));
-    scored.into_iter().take(3).map(|(_, c)| c).collect()
-}
-
 /// Checks every parameter name and type of `table` against `fmu`.
 pub(crate) fn check_parameters<'f>(
     fmu: &'f Fmu,

@@ -3,7 +3,7 @@
 //! communication step.
 //!
 //! ```no_run
-//! use jointdf::harness::{self, Joint, Scenario, Value};
+//! use jointdf_harness::{self as harness, Joint, Scenario, Value};
 //! let mut s = Scenario::default();                      // 1 s at 1 ms, rigid joints
 //! s.robot.insert("decoupled".into(), Value::Boolean(true));
 //! s.robot.insert("q2_0".into(), Value::Real(0.5));
@@ -97,6 +97,9 @@
 //! or discarding a step (the FMU's own log message, captured per instance by
 //! [`fmulog`], and the simulation time). Nothing panics.
 
+#![forbid(unsafe_code)]
+
+pub mod classify;
 pub mod fmu;
 pub mod fmulog;
 mod master;

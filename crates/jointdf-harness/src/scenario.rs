@@ -49,6 +49,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use jointdf_util::line_of;
 use serde::{Deserialize, Serialize};
 
 use super::Error;
@@ -460,14 +461,6 @@ struct RawJoint {
     parameters: Params,
     #[serde(default)]
     reference: Option<toml::Spanned<Reference>>,
-}
-
-fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
 }
 
 fn column_of(text: &str, offset: usize) -> usize {

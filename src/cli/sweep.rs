@@ -940,7 +940,7 @@ fn run_points(
         }
         let prediction = key.and_then(|_| match &points[0].df {
             Some(Ok((plant, controller))) => {
-                Some(crate::study::predict_plant(plant, controller, false))
+                Some(crate::cli::study::predict_plant(plant, controller, false))
             }
             _ => None,
         });
@@ -1433,7 +1433,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     if !missing.is_empty() {
         let points = missing;
         let fmus = load_fmus(&fmu_dir, &points)?;
-        let bar = crate::study::progress(sweep.len(), "points");
+        let bar = crate::cli::study::progress(sweep.len(), "points");
         bar.set_position(from_journal as u64);
         let done = |e: Entry| -> Result<(), String> {
             journal.append(&e)?;

@@ -22,7 +22,7 @@ use jointdf_df::{Bounds, Complex, ControllerDf, PlantDf, Prediction, SolveOption
 use serde::Serialize;
 
 use crate::Failure;
-use crate::df_cli::{
+use crate::cli::df::{
     ControllerParams, PlantParams, build_controller, build_plant, cell, describe_controller,
     describe_plant, print_json, short_plant, write_or_fail,
 };

@@ -1,0 +1,7 @@
+//! The subcommands of `jointdf`, one module each (`run(Args) -> Result<(), Failure>`).
+
+pub mod df;
+pub mod predict;
+pub mod simulate;
+pub mod study;
+pub mod sweep;
