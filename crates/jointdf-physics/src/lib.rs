@@ -12,6 +12,7 @@
 #![forbid(unsafe_code)]
 
 pub mod controllers;
+mod memo;
 pub mod ode;
 pub mod robot;
 

@@ -73,7 +73,8 @@ mod params;
 
 pub use params::{JointModel, JointParams, ParamError, RobotParams, SolverParams};
 
-use crate::ode::{Dopri5, LastCall, MAX_EVENTS, OdeSystem, Stats, StopReason};
+use crate::memo::LastCall;
+use crate::ode::{Dopri5, MAX_EVENTS, OdeSystem, Stats, StopReason};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
