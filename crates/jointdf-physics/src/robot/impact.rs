@@ -1,0 +1,339 @@
+//! The impact law of the backlash joints: which joints are at a side of their play,
+//! the impulses of Newton's restitution law from the 2x2 linear complementarity problem
+//! on the Delassus matrix, the accumulation of an impact sequence into contact, the
+//! contact complementarity problem, and the bilateral solve that ends an accumulated
+//! sequence (the equations are in the docs of [`crate::robot`]).
+
+use super::dynamics::dynamics;
+use super::model::{Consts, ID, IDQ, IQ, IW};
+use super::modes::{Hybrid, JointEventKind, JointMode};
+use super::params::JointModel;
+
+/// Return time of a rebound below which a backlash impact sequence counts as
+/// accumulated and the joint switches to contact mode (s).
+pub const ACCUMULATION_TIME: f64 = 1e-6;
+
+impl Hybrid {
+    /// Side (`+1`, `-1`) of each backlash joint that is at a side of its play (in
+    /// contact, or in free play at or beyond a wall), 0 for the others. `forced` is a
+    /// wall the integrator located.
+    fn active_sides(&self, c: &Consts, tau: [f64; 2], forced: Option<(usize, f64)>) -> [f64; 2] {
+        let mut side = [0.0; 2];
+        for k in 0..2 {
+            if c.j[k].model != JointModel::Backlash {
+                continue;
+            }
+            if let Some((fk, fs)) = forced
+                && fk == k
+            {
+                side[k] = fs;
+                continue;
+            }
+            side[k] = match self.modes[k] {
+                JointMode::ContactPos => 1.0,
+                JointMode::ContactNeg => -1.0,
+                JointMode::Free => {
+                    let hh = c.j[k].half_h;
+                    let d = self.x[ID + k];
+                    if hh > 0.0 {
+                        if d >= hh {
+                            1.0
+                        } else if d <= -hh {
+                            -1.0
+                        } else {
+                            0.0
+                        }
+                    } else {
+                        // No play: the side is where the motor is heading.
+                        let v = self.x[IW + k] - self.x[IDQ + k];
+                        let v = if v != 0.0 {
+                            v
+                        } else {
+                            let dy = dynamics(c, &self.modes, &self.x, tau);
+                            dy.ddqm[k] - dy.ddq[k]
+                        };
+                        if v > 0.0 {
+                            1.0
+                        } else if v < 0.0 {
+                            -1.0
+                        } else {
+                            0.0
+                        }
+                    }
+                }
+                _ => 0.0,
+            };
+        }
+        side
+    }
+
+    /// Impacts and contacts of the backlash joints at a side of their play, solved
+    /// jointly (both joints may be at a wall at once):
+    ///
+    /// 1. approaching sides get the impulse of Newton's restitution law, from the 2x2
+    ///    linear complementarity problem on the Delassus matrix (an existing contact
+    ///    takes part with restitution 0 and may open);
+    /// 2. the set of closed contacts is the solution of the complementarity problem on
+    ///    accelerations (contact torques push, open sides do not close), restricted to
+    ///    the sides whose rebound returns within [`ACCUMULATION_TIME`]: a rebound of
+    ///    speed `v` against a closing relative acceleration `a` returns after `2 v / a`;
+    /// 3. the residual rebound of the closed contacts is removed (the end of the
+    ///    accumulated impact sequence) and the modes are set.
+    ///
+    /// Returns whether the state or the modes changed.
+    pub(super) fn resolve_backlash(
+        &mut self,
+        c: &Consts,
+        tau: [f64; 2],
+        t: f64,
+        forced: Option<(usize, f64)>,
+    ) -> bool {
+        let side = self.active_sides(c, tau, forced);
+        let act = [side[0] != 0.0, side[1] != 0.0];
+        if !act[0] && !act[1] {
+            return false;
+        }
+        let (x_before, modes_before) = (self.x, self.modes);
+        for k in 0..2 {
+            if act[k] {
+                self.x[ID + k] = side[k] * c.j[k].half_h;
+            }
+        }
+        // 1. Impact.
+        let closing = |x: &[f64; 8], k: usize| side[k] * (x[IW + k] - x[IDQ + k]);
+        let u = [0, 1].map(|k| if act[k] { closing(&self.x, k) } else { 0.0 });
+        if (0..2).any(|k| act[k] && u[k] > 0.0) {
+            let w = delassus(c, self.x[IQ + 1], side);
+            let b = [0, 1].map(|k| c.j[k].eps * u[k].max(0.0));
+            let pi = lcp2(&w, [-(u[0] + b[0]), -(u[1] + b[1])], act);
+            self.apply_impulses(c, side, pi);
+            for k in 0..2 {
+                if act[k] && pi[k] > 0.0 {
+                    // Newton's law exactly (momentum holds to rounding).
+                    self.x[IW + k] = self.x[IDQ + k] - side[k] * b[k];
+                }
+                if act[k] && u[k] > 0.0 {
+                    self.impacts[k] = self.impacts[k].saturating_add(1);
+                    self.record(t, k, JointEventKind::Impact);
+                }
+            }
+        }
+        // 2. Closed contacts. Active sides that are not candidates are open.
+        let mut base = self.modes;
+        for k in 0..2 {
+            if act[k] {
+                base[k] = JointMode::Free;
+            }
+        }
+        let mut cand = act;
+        let closed = loop {
+            let set = contact_set(c, &self.x, tau, base, cand, side);
+            let mut removed = false;
+            for k in 0..2 {
+                if !set[k] {
+                    continue;
+                }
+                let rebound = -closing(&self.x, k);
+                if rebound > 0.0 {
+                    let mut m = base;
+                    for l in 0..2 {
+                        if cand[l] {
+                            m[l] = if set[l] && l != k {
+                                JointMode::contact(side[l])
+                            } else {
+                                JointMode::Free
+                            };
+                        }
+                    }
+                    let dy = dynamics(c, &m, &self.x, tau);
+                    let a = side[k] * (dy.ddqm[k] - dy.ddq[k]);
+                    if !(a > 0.0 && rebound <= 0.5 * a * ACCUMULATION_TIME) {
+                        cand[k] = false;
+                        removed = true;
+                    }
+                }
+            }
+            if !removed {
+                break set;
+            }
+        };
+        // 3. End of the accumulated sequence: no relative velocity at closed contacts.
+        if (0..2).any(|k| closed[k] && closing(&self.x, k) != 0.0) {
+            let w = delassus(c, self.x[IQ + 1], side);
+            let u = [0, 1].map(|k| if closed[k] { closing(&self.x, k) } else { 0.0 });
+            let pi = solve_bilateral(&w, u, closed);
+            self.apply_impulses(c, side, pi);
+        }
+        for k in 0..2 {
+            if !act[k] {
+                continue;
+            }
+            if closed[k] {
+                self.x[IW + k] = self.x[IDQ + k];
+                if self.modes[k] != JointMode::contact(side[k]) {
+                    self.modes[k] = JointMode::contact(side[k]);
+                    self.record(t, k, JointEventKind::ContactStart);
+                }
+            } else if self.modes[k] != JointMode::Free {
+                self.modes[k] = JointMode::Free;
+                self.record(t, k, JointEventKind::ContactEnd);
+            }
+        }
+        // A rebound returns after 2 v / a: the next step must not jump over it.
+        if (0..2).any(|k| act[k] && !closed[k]) {
+            let dy = dynamics(c, &self.modes, &self.x, tau);
+            for k in 0..2 {
+                if act[k] && !closed[k] {
+                    let rebound = -closing(&self.x, k);
+                    let a = side[k] * (dy.ddqm[k] - dy.ddq[k]);
+                    if rebound > 0.0 && a > 0.0 {
+                        self.set_cap(rebound / a);
+                    }
+                }
+            }
+        }
+        self.x != x_before || self.modes != modes_before
+    }
+
+    /// Applies impulses `pi[k]` (along `side[k]`) at the backlash joints: the link gets
+    /// `M^-1 e_k side_k pi_k`, the motor `-side_k pi_k / J_k`.
+    fn apply_impulses(&mut self, c: &Consts, side: [f64; 2], pi: [f64; 2]) {
+        let inv = inverse(c.mass(self.x[IQ + 1]));
+        let f = [side[0] * pi[0], side[1] * pi[1]];
+        self.x[IDQ] += inv[0] * f[0] + inv[1] * f[1];
+        self.x[IDQ + 1] += inv[1] * f[0] + inv[2] * f[1];
+        for k in 0..2 {
+            if pi[k] != 0.0 {
+                self.x[IW + k] -= f[k] / c.j[k].jm;
+            }
+        }
+        // A friction joint hit by the impulse follows its new velocity (friction torque
+        // is bounded: it cannot hold against an impulse).
+        for k in 0..2 {
+            let v = self.x[IDQ + k];
+            match self.modes[k] {
+                JointMode::Stuck if v != 0.0 => self.modes[k] = JointMode::sliding(v),
+                JointMode::SlidingPos | JointMode::SlidingNeg => {
+                    self.modes[k] = if v == 0.0 {
+                        JointMode::Stuck
+                    } else {
+                        JointMode::sliding(v)
+                    };
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// Solution of the contact complementarity problem over the candidate sides: the
+/// set of closed contacts such that closed ones push (`side * lambda >= 0`) and open
+/// ones do not close (`side * (qm'' - q'') <= 0`); `base` holds the modes of the other
+/// joints (non-candidate sides open).
+fn contact_set(
+    c: &Consts,
+    x: &[f64; 8],
+    tau: [f64; 2],
+    base: [JointMode; 2],
+    cand: [bool; 2],
+    side: [f64; 2],
+) -> [bool; 2] {
+    const ORDER: [[bool; 2]; 4] = [[true, true], [true, false], [false, true], [false, false]];
+    for sub in ORDER {
+        if (sub[0] && !cand[0]) || (sub[1] && !cand[1]) {
+            continue;
+        }
+        let mut m = base;
+        for k in 0..2 {
+            if cand[k] {
+                m[k] = if sub[k] {
+                    JointMode::contact(side[k])
+                } else {
+                    JointMode::Free
+                };
+            }
+        }
+        let dy = dynamics(c, &m, x, tau);
+        let ok = (0..2).all(|k| {
+            !cand[k]
+                || if sub[k] {
+                    side[k] * dy.hold[k] >= 0.0
+                } else {
+                    side[k] * (dy.ddqm[k] - dy.ddq[k]) <= 0.0
+                }
+        });
+        if ok {
+            return sub;
+        }
+    }
+    [false; 2]
+}
+
+/// Inverse of the symmetric 2x2 matrix `[m11, m12, m22]`, same layout.
+#[inline]
+fn inverse(m: [f64; 3]) -> [f64; 3] {
+    let det = m[0] * m[2] - m[1] * m[1];
+    [m[2] / det, -m[1] / det, m[0] / det]
+}
+
+/// Delassus matrix of the backlash sides: `W_kl = delta_kl / J_k + s_k s_l (M^-1)_kl`,
+/// mapping impulses to changes of the closing velocities.
+fn delassus(c: &Consts, q2: f64, side: [f64; 2]) -> [[f64; 2]; 2] {
+    let inv = inverse(c.mass(q2));
+    let s = [
+        if side[0] == 0.0 { 1.0 } else { side[0] },
+        if side[1] == 0.0 { 1.0 } else { side[1] },
+    ];
+    [
+        [1.0 / c.j[0].jm + inv[0], s[0] * s[1] * inv[1]],
+        [s[0] * s[1] * inv[1], 1.0 / c.j[1].jm + inv[2]],
+    ]
+}
+
+/// The linear complementarity problem `y = W pi + q >= 0, pi >= 0, pi . y = 0` for a
+/// symmetric positive definite `W` over the active components (others get 0), by
+/// enumeration.
+fn lcp2(w: &[[f64; 2]; 2], q: [f64; 2], act: [bool; 2]) -> [f64; 2] {
+    let single = |k: usize| if q[k] < 0.0 { -q[k] / w[k][k] } else { 0.0 };
+    match act {
+        [false, false] => [0.0; 2],
+        [true, false] => [single(0), 0.0],
+        [false, true] => [0.0, single(1)],
+        [true, true] => {
+            let det = w[0][0] * w[1][1] - w[0][1] * w[1][0];
+            let both = [
+                (-q[0] * w[1][1] + q[1] * w[0][1]) / det,
+                (-q[1] * w[0][0] + q[0] * w[1][0]) / det,
+            ];
+            if both[0] >= 0.0 && both[1] >= 0.0 {
+                return both;
+            }
+            let p0 = single(0);
+            if w[1][0] * p0 + q[1] >= 0.0 {
+                return [p0, 0.0];
+            }
+            let p1 = single(1);
+            if w[0][1] * p1 + q[0] >= 0.0 {
+                return [0.0, p1];
+            }
+            [0.0; 2]
+        }
+    }
+}
+
+/// Impulses (any sign) that bring the closing velocities `u` of the `closed` sides to
+/// zero: `W pi = u` on those sides.
+fn solve_bilateral(w: &[[f64; 2]; 2], u: [f64; 2], closed: [bool; 2]) -> [f64; 2] {
+    match closed {
+        [false, false] => [0.0; 2],
+        [true, false] => [u[0] / w[0][0], 0.0],
+        [false, true] => [0.0, u[1] / w[1][1]],
+        [true, true] => {
+            let det = w[0][0] * w[1][1] - w[0][1] * w[1][0];
+            [
+                (u[0] * w[1][1] - u[1] * w[0][1]) / det,
+                (u[1] * w[0][0] - u[0] * w[1][0]) / det,
+            ]
+        }
+    }
+}
