@@ -2,9 +2,10 @@
 //! and constraint torques ([`dynamics`]), the right-hand side the integrator sees
 //! ([`Sys`]) and its fast path for joints without modes ([`smooth_rhs`], [`Smooth`]).
 
-use super::model::{Consts, ID, IDQ, IQ, IW};
+use super::model::{Consts, ID, IDQ, IQ, IW, rows};
 use super::modes::JointMode;
 use crate::ode::{MAX_EVENTS, OdeSystem};
+use jointdf_util::solve2;
 
 /// Accelerations and constraint torques at one state.
 #[derive(Clone, Copy, Debug, Default)]
@@ -41,9 +42,7 @@ pub(super) fn dynamics(c: &Consts, modes: &[JointMode; 2], x: &[f64; 8], tau: [f
     let mut hold = [0.0; 2];
     match (modes[0] == JointMode::Stuck, modes[1] == JointMode::Stuck) {
         (false, false) => {
-            let det = a[0] * a[2] - a[1] * a[1];
-            ddq[0] = (a[2] * b[0] - a[1] * b[1]) / det;
-            ddq[1] = (a[0] * b[1] - a[1] * b[0]) / det;
+            ddq = solve2(&rows(&a), b);
         }
         (true, false) => {
             ddq[1] = b[1] / a[2];
@@ -96,11 +95,11 @@ fn smooth_rhs<const F0: bool, const F1: bool>(
             tau[i]
         };
     }
-    let det = a[0] * a[2] - a[1] * a[1];
+    let ddq = solve2(&rows(&a), b);
     dx[IQ] = x[IDQ];
     dx[IQ + 1] = x[IDQ + 1];
-    dx[IDQ] = (a[2] * b[0] - a[1] * b[1]) / det;
-    dx[IDQ + 1] = (a[0] * b[1] - a[1] * b[0]) / det;
+    dx[IDQ] = ddq[0];
+    dx[IDQ + 1] = ddq[1];
     for i in 0..2 {
         if flex[i] {
             let jc = &c.j[i];

@@ -5,9 +5,10 @@
 //! sequence (the equations are in the docs of [`crate::robot`]).
 
 use super::dynamics::dynamics;
-use super::model::{Consts, ID, IDQ, IQ, IW};
+use super::model::{Consts, ID, IDQ, IQ, IW, rows};
 use super::modes::{Hybrid, JointEventKind, JointMode};
 use super::params::JointModel;
+use jointdf_util::{det2, solve2};
 
 /// Return time of a rebound below which a backlash impact sequence counts as
 /// accumulated and the joint switches to contact mode (s).
@@ -272,7 +273,9 @@ fn contact_set(
 /// Inverse of the symmetric 2x2 matrix `[m11, m12, m22]`, same layout.
 #[inline]
 fn inverse(m: [f64; 3]) -> [f64; 3] {
-    let det = m[0] * m[2] - m[1] * m[1];
+    // The adjugate over the determinant (not a solve: `solve2` with unit vectors would
+    // compute `1 m22 - 0 m12` and `0 m11 - 1 m12`, which differ in the sign of zeros).
+    let det = det2(&rows(&m));
     [m[2] / det, -m[1] / det, m[0] / det]
 }
 
@@ -300,11 +303,9 @@ fn lcp2(w: &[[f64; 2]; 2], q: [f64; 2], act: [bool; 2]) -> [f64; 2] {
         [true, false] => [single(0), 0.0],
         [false, true] => [0.0, single(1)],
         [true, true] => {
-            let det = w[0][0] * w[1][1] - w[0][1] * w[1][0];
-            let both = [
-                (-q[0] * w[1][1] + q[1] * w[0][1]) / det,
-                (-q[1] * w[0][0] + q[0] * w[1][0]) / det,
-            ];
+            // `W both = -q`: `solve2` computes `(-q0) w11 - (-q1) w01`, the same bits as
+            // `-q0 w11 + q1 w01` (negation is exact and `a - (-b)` is `a + b`).
+            let both = solve2(w, [-q[0], -q[1]]);
             if both[0] >= 0.0 && both[1] >= 0.0 {
                 return both;
             }
@@ -328,12 +329,6 @@ fn solve_bilateral(w: &[[f64; 2]; 2], u: [f64; 2], closed: [bool; 2]) -> [f64; 2
         [false, false] => [0.0; 2],
         [true, false] => [u[0] / w[0][0], 0.0],
         [false, true] => [0.0, u[1] / w[1][1]],
-        [true, true] => {
-            let det = w[0][0] * w[1][1] - w[0][1] * w[1][0];
-            [
-                (u[0] * w[1][1] - u[1] * w[0][1]) / det,
-                (u[1] * w[0][0] - u[0] * w[1][0]) / det,
-            ]
-        }
+        [true, true] => solve2(w, u),
     }
 }

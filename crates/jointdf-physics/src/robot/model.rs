@@ -135,3 +135,10 @@ pub(super) const IQ: usize = 0;
 pub(super) const IDQ: usize = 2;
 pub(super) const ID: usize = 4;
 pub(super) const IW: usize = 6;
+
+/// The symmetric 2x2 matrix `[a11, a12, a22]` (the layout of [`Consts::mass`]) as rows
+/// `[[a11, a12], [a12, a22]]`, for [`jointdf_util::solve2`] and [`jointdf_util::det2`].
+#[inline(always)]
+pub(super) fn rows(m: &[f64; 3]) -> [[f64; 2]; 2] {
+    [[m[0], m[1]], [m[1], m[2]]]
+}

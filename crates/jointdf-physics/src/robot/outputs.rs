@@ -5,9 +5,10 @@
 
 use super::arm::Robot;
 use super::dynamics::dynamics;
-use super::model::{Consts, ID, IDQ, IQ, IW};
+use super::model::{Consts, ID, IDQ, IQ, IW, rows};
 use super::modes::{Hybrid, JointMode};
 use super::params::{JointModel, JointParams, RobotParams};
+use jointdf_util::det2;
 
 /// Outputs of the arm at one time (INTERFACE.md's Robot2R outputs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -202,7 +203,7 @@ fn prepare(c: &Consts, hy: &Hybrid) -> Option<PreparedOutputs> {
     Some(PreparedOutputs {
         rest: state_outputs(c, hy),
         m,
-        det: m[0] * m[2] - m[1] * m[1],
+        det: det2(&rows(&m)),
         b,
         rigid,
     })
