@@ -1,0 +1,260 @@
+//! One point: its scenario through the FMUs' variable tables, its DF prediction, its co-simulation and classification.
+
+#[allow(unused_imports)]
+use super::*;
+use jointdf_util::closest;
+
+/// Sets the parameters `values` on a fresh `M` through its variable table (the FMU's
+/// names, types and declared ranges).
+pub(crate) fn through_table<M: Model>(
+    values: &BTreeMap<String, Value>,
+    prefix: &str,
+) -> Result<M, String> {
+    let mut m = M::new();
+    let vars: &[Variable<M>] = M::variables();
+    let model = M::info().model_identifier;
+    for (name, v) in values {
+        let Some(var) = vars
+            .iter()
+            .find(|x| x.name == name && x.causality == Causality::Parameter)
+        else {
+            let names: Vec<&str> = vars
+                .iter()
+                .filter(|x| x.causality == Causality::Parameter)
+                .map(|x| x.name)
+                .collect();
+            return Err(format!(
+                "{prefix}.{name}: {model} has no parameter {name} (closest: {})",
+                closest(name, &names).join(", ")
+            ));
+        };
+        let x = match (&var.value, v) {
+            (fmi2_export::Value::Real(_), Value::Real(x)) => *x,
+            (fmi2_export::Value::Real(_), Value::Integer(i)) => *i as f64,
+            (fmi2_export::Value::Integer(_), Value::Integer(i)) => *i as f64,
+            (fmi2_export::Value::Boolean(_), Value::Boolean(b)) => f64::from(u8::from(*b)),
+            (t, v) => {
+                return Err(format!(
+                    "{prefix}.{name} = {v}: {model}'s {name} is a {}",
+                    t.type_name()
+                ));
+            }
+        };
+        if var.min.is_some_and(|lo| x < lo) || var.max.is_some_and(|hi| x > hi) {
+            let lo = var.min.map_or_else(|| "-inf".to_owned(), |v| v.to_string());
+            let hi = var.max.map_or_else(|| "inf".to_owned(), |v| v.to_string());
+            return Err(format!(
+                "{prefix}.{name} = {v} is outside {model}'s range [{lo}, {hi}]"
+            ));
+        }
+        match (&var.value, v) {
+            (fmi2_export::Value::Real(a), _) => {
+                if let Some(set) = a.set {
+                    set(&mut m, x);
+                }
+            }
+            (fmi2_export::Value::Integer(a), Value::Integer(i)) => {
+                let i = i32::try_from(*i)
+                    .map_err(|_| format!("{prefix}.{name} = {i} does not fit an Integer"))?;
+                if let Some(set) = a.set {
+                    set(&mut m, i);
+                }
+            }
+            (fmi2_export::Value::Boolean(a), Value::Boolean(b)) => {
+                if let Some(set) = a.set {
+                    set(&mut m, *b);
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(m)
+}
+
+/// The point's Robot2R parameters, as the FMU will have them, validated.
+pub(crate) fn robot_params(scenario: &Scenario) -> Result<RobotParams, String> {
+    let m: Robot2R = through_table(&scenario.robot, "robot")?;
+    m.params.validate().map_err(|e| e.to_string())?;
+    Ok(m.params)
+}
+
+/// A joint's controller, as its FMU will have it.
+pub(crate) fn controller_df(joint: &harness::Joint, n: usize) -> Result<ControllerDf, String> {
+    let prefix = format!("joint{n}.parameters");
+    Ok(match joint.controller {
+        ControllerKind::Vsc => {
+            ControllerDf::Vsc(through_table::<Vsc>(&joint.parameters, &prefix)?.params)
+        }
+        ControllerKind::Pid => {
+            ControllerDf::Pid(through_table::<PidFmu>(&joint.parameters, &prefix)?.params)
+        }
+    })
+}
+
+/// One point, ready to run.
+pub struct Point {
+    pub index: usize,
+    pub scenario: Scenario,
+    /// `None`: no prediction asked; `Some(Err)`: why there is none.
+    pub df: Option<Result<(PlantDf, ControllerDf), String>>,
+}
+
+impl Point {
+    /// Points with the same key share their prediction.
+    pub(crate) fn prediction_key(&self) -> Option<String> {
+        match &self.df {
+            Some(Ok((p, c))) => Some(format!("{p:?}|{c:?}")),
+            _ => None,
+        }
+    }
+}
+
+// ----------------------------------------------------------------------- results
+
+/// One finished point: a line of the journal.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Entry {
+    /// The sweep's hash.
+    pub sweep: String,
+    /// What computed it ([`build_id`]); `None` in journals written before it was recorded.
+    #[serde(default)]
+    pub build: Option<String>,
+    pub point: usize,
+    /// The axis values (for people; the table takes them from the definition).
+    pub values: Vec<serde_json::Value>,
+    /// `converged`, `limit_cycle`, `diverging`, `irregular`, or `failed` (an FMU error).
+    pub class: String,
+    pub amplitude: Option<f64>,
+    pub frequency: Option<f64>,
+    pub offset: Option<f64>,
+    pub period_spread: Option<f64>,
+    pub predicted_class: Option<String>,
+    pub predicted_amplitude: Option<f64>,
+    pub predicted_frequency: Option<f64>,
+    pub predicted_cycles: Option<usize>,
+    pub prediction_error: Option<String>,
+    /// Why the co-simulation failed.
+    pub error: Option<String>,
+    /// Wall time of the point [s] (not in the table).
+    pub seconds: f64,
+}
+
+pub(crate) fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+pub(crate) fn compute(
+    sweep: &Sweep,
+    build: &str,
+    fmus: &Fmus,
+    point: &Point,
+    prediction: Option<&Result<Vec<Prediction>, String>>,
+) -> Entry {
+    let t0 = Instant::now();
+    let mut e = Entry {
+        sweep: sweep.hash.clone(),
+        build: Some(build.to_owned()),
+        point: point.index,
+        values: sweep.values(point.index).into_iter().map(json_of).collect(),
+        class: String::new(),
+        amplitude: None,
+        frequency: None,
+        offset: None,
+        period_spread: None,
+        predicted_class: None,
+        predicted_amplitude: None,
+        predicted_frequency: None,
+        predicted_cycles: None,
+        prediction_error: None,
+        error: None,
+        seconds: 0.0,
+    };
+    match harness::run_with(fmus, &point.scenario, &RunOptions::default()) {
+        Ok(run) => {
+            let series = &run.joints[sweep.joint - 1];
+            let b = classify::classify(
+                &series.e,
+                point.scenario.step,
+                &classify::Settings::default(),
+            );
+            e.class = b.class.as_str().to_owned();
+            e.amplitude = finite(b.amplitude);
+            e.frequency = finite(b.frequency);
+            e.offset = finite(b.offset);
+            e.period_spread = finite(b.period_spread);
+        }
+        Err(err) => {
+            e.class = "failed".into();
+            e.error = Some(err.to_string().replace('\n', " "));
+        }
+    }
+    match (&point.df, prediction) {
+        (Some(Err(why)), _) => e.prediction_error = Some(why.clone()),
+        (Some(Ok(_)), Some(Ok(p))) => {
+            let stable: Vec<&Prediction> = p.iter().filter(|p| p.stable).collect();
+            let smallest = stable
+                .iter()
+                .min_by(|a, b| a.amplitude.total_cmp(&b.amplitude));
+            e.predicted_class = Some(
+                if stable.is_empty() {
+                    "converged"
+                } else {
+                    "limit_cycle"
+                }
+                .into(),
+            );
+            e.predicted_amplitude = smallest.and_then(|p| finite(p.amplitude));
+            e.predicted_frequency = smallest.and_then(|p| finite(p.frequency));
+            e.predicted_cycles = Some(stable.len());
+        }
+        (Some(Ok(_)), Some(Err(why))) => e.prediction_error = Some(why.replace('\n', " ")),
+        _ => {}
+    }
+    e.seconds = t0.elapsed().as_secs_f64();
+    e
+}
+
+/// Runs `points` in parallel (the current rayon pool), one prediction per group of
+/// points sharing plant and controller; `done` gets every entry as soon as it is ready.
+pub(crate) fn run_points(
+    sweep: &Sweep,
+    build: &str,
+    fmus: &Fmus,
+    points: Vec<Point>,
+    done: &(dyn Fn(Entry) -> Result<(), String> + Sync),
+) -> Result<(), String> {
+    let mut groups: BTreeMap<Option<String>, Vec<Point>> = BTreeMap::new();
+    for p in points {
+        groups.entry(p.prediction_key()).or_default().push(p);
+    }
+    let failed: Mutex<Option<String>> = Mutex::new(None);
+    let stop = AtomicBool::new(false);
+    groups.into_par_iter().for_each(|(key, points)| {
+        if stop.load(Ordering::Relaxed) {
+            return;
+        }
+        let prediction = key.and_then(|_| match &points[0].df {
+            Some(Ok((plant, controller))) => {
+                Some(crate::cli::study::predict_plant(plant, controller, false))
+            }
+            _ => None,
+        });
+        points.par_iter().for_each(|p| {
+            if stop.load(Ordering::Relaxed) {
+                return;
+            }
+            let entry = compute(sweep, build, fmus, p, prediction.as_ref());
+            if let Err(m) = done(entry) {
+                stop.store(true, Ordering::Relaxed);
+                failed
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .get_or_insert(m);
+            }
+        });
+    });
+    match failed.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        Some(m) => Err(m),
+        None => Ok(()),
+    }
+}
