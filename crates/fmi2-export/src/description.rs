@@ -5,7 +5,7 @@ use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, BytesText, Event};
 
 use crate::model::{Causality, LOG_CATEGORIES, Model, Value, Variable};
-use crate::state::fnv1a64;
+use jointdf_util::fnv1a128;
 
 /// Name and version written as `generationTool`.
 pub const GENERATION_TOOL: &str = concat!("jointdf fmi2-export ", env!("CARGO_PKG_VERSION"));
@@ -261,22 +261,20 @@ fn render<M: Model>(guid: &str) -> String {
     xml
 }
 
-/// The GUID: a 128-bit hash of the model description rendered without it, so that any
-/// change of the variable table, the defaults or the metadata changes the GUID.
+/// The GUID: FNV-1a 128 ([`jointdf_util::fnv1a128`]) of the model description rendered
+/// without it (an empty `guid` attribute), as 32 hex digits grouped 8-4-4-4-12 in braces.
+/// Any change of the variable table, the defaults or the metadata changes it. A
+/// non-cryptographic hash: it tells builds apart, it does not authenticate them.
 pub fn guid<M: Model>() -> String {
-    let (a, b) = guid_hashes::<M>();
-    format_guid(a, b)
+    format_guid(guid_hash::<M>())
 }
 
-fn guid_hashes<M: Model>() -> (u64, u64) {
-    let canonical = render::<M>("");
-    let a = fnv1a64(canonical.as_bytes());
-    let b = fnv1a64(&[canonical.as_bytes(), b"#jointdf"].concat());
-    (a, b)
+fn guid_hash<M: Model>() -> u128 {
+    fnv1a128(render::<M>("").as_bytes())
 }
 
-fn format_guid(a: u64, b: u64) -> String {
-    let hex = format!("{a:016x}{b:016x}");
+fn format_guid(h: u128) -> String {
+    let hex = format!("{h:032x}");
     format!(
         "{{{}-{}-{}-{}-{}}}",
         &hex[0..8],
@@ -289,21 +287,22 @@ fn format_guid(a: u64, b: u64) -> String {
 
 /// [`guid`], with the description rendered and hashed once per model and process:
 /// that takes ~0.15 ms (Robot2R), and every fmi2Instantiate checks the importer's GUID.
-/// The cache holds no heap memory (the library may be unloaded with it: nothing leaks).
+/// The cache holds no heap memory (the library may be unloaded with it: nothing leaks):
+/// a fixed array of (type name, hash) slots; past 8 models the GUID is computed each time.
 pub fn cached_guid<M: Model>() -> String {
     use std::sync::{Mutex, PoisonError};
-    type Slot = Option<(&'static str, u64, u64)>;
+    type Slot = Option<(&'static str, u128)>;
     static CACHE: Mutex<[Slot; 8]> = Mutex::new([None; 8]);
     let model = std::any::type_name::<M>();
     let mut cache = CACHE.lock().unwrap_or_else(PoisonError::into_inner);
-    if let Some((_, a, b)) = cache.iter().flatten().find(|(m, _, _)| *m == model) {
-        return format_guid(*a, *b);
+    if let Some((_, h)) = cache.iter().flatten().find(|(m, _)| *m == model) {
+        return format_guid(*h);
     }
-    let (a, b) = guid_hashes::<M>();
+    let h = guid_hash::<M>();
     if let Some(free) = cache.iter_mut().find(|s| s.is_none()) {
-        *free = Some((model, a, b));
+        *free = Some((model, h));
     }
-    format_guid(a, b)
+    format_guid(h)
 }
 
 /// The complete `modelDescription.xml` of model `M`.
@@ -363,4 +362,16 @@ pub fn documentation_html<M: Model>() -> String {
         guid = guid::<M>(),
         tool = GENERATION_TOOL,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::format_guid;
+
+    #[test]
+    fn the_guid_shows_all_128_bits_grouped_8_4_4_4_12() {
+        let h = 0x0123_4567_89ab_cdef_fedc_ba98_7654_3210_u128;
+        assert_eq!(format_guid(h), "{01234567-89ab-cdef-fedc-ba9876543210}");
+        assert_eq!(format_guid(1), "{00000000-0000-0000-0000-000000000001}");
+    }
 }

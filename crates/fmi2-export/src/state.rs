@@ -21,15 +21,8 @@ use crate::model::Model;
 pub const MAGIC: &[u8; 8] = b"JDFSTATE";
 pub const FORMAT_VERSION: u32 = 1;
 
-/// FNV-1a, 64 bit.
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+/// FNV-1a, 64 bit: the checksum of the format (the one of `jointdf-util`).
+pub use jointdf_util::fnv1a64;
 
 /// Encodes a snapshot of model `M` whose GUID is `guid`.
 pub fn encode<M: Model>(snapshot: &Snapshot<M>, guid: &str) -> Result<Vec<u8>, String> {

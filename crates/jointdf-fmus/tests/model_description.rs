@@ -163,3 +163,32 @@ fn guid_changes_with_the_table() {
         fmi2_export::description::guid::<PidFmu>()
     );
 }
+
+/// The GUID is FNV-1a 128 of the description rendered with an empty `guid` attribute, all
+/// 128 bits in the 8-4-4-4-12 groups; the cached one (fmi2Instantiate's) is the same.
+fn guid_is_the_128_bit_hash_of_the_description<M: fmi2_export::Model>() {
+    use fmi2_export::description::{cached_guid, guid, model_description};
+    let g = guid::<M>();
+    let xml = model_description::<M>();
+    let without = xml.replacen(&format!("guid=\"{g}\""), "guid=\"\"", 1);
+    assert_ne!(without, xml);
+    let hex = format!("{:032x}", jointdf_util::fnv1a128(without.as_bytes()));
+    let expected = format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &hex[..8],
+        &hex[8..12],
+        &hex[12..16],
+        &hex[16..20],
+        &hex[20..]
+    );
+    assert_eq!(g, expected);
+    assert_eq!(cached_guid::<M>(), g);
+    assert_eq!(cached_guid::<M>(), g);
+}
+
+#[test]
+fn guids_are_128_bit_hashes_of_the_descriptions() {
+    guid_is_the_128_bit_hash_of_the_description::<Vsc>();
+    guid_is_the_128_bit_hash_of_the_description::<PidFmu>();
+    guid_is_the_128_bit_hash_of_the_description::<Robot2R>();
+}
