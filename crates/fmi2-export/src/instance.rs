@@ -219,6 +219,62 @@ fn wrong_type<M>(function: &str, vr: u32, var: &Variable<M>, kind: Kind) -> FmiE
     ))
 }
 
+/// Why a value may not be assigned to a variable now (the checks of every fmi2Set*).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Refusal {
+    WrongType {
+        expected: Kind,
+        got: Kind,
+    },
+    /// An output or a local.
+    NotSettable(Causality),
+    FixedAfterInitialization,
+    NotFinite(f64),
+    OutOfRange {
+        value: f64,
+        min: Option<f64>,
+        max: Option<f64>,
+    },
+}
+
+/// Why [`Instance::try_set`] changed nothing; `index` is the position in the call's arrays.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum SetFailure {
+    UnknownReference(usize),
+    Refused {
+        index: usize,
+        refusal: Refusal,
+    },
+    /// The model's [`Model::retune`] refused the new tuning (its message).
+    Rejected(String),
+}
+
+/// The message fmi2Set* logs for a refusal of `var` (value reference `vr`).
+#[cold]
+#[inline(never)]
+fn refusal_error<M>(function: &str, vr: u32, var: &Variable<M>, refusal: &Refusal) -> FmiError {
+    let name = var.name;
+    match refusal {
+        Refusal::WrongType { got, .. } => wrong_type(function, vr, var, *got),
+        Refusal::NotSettable(causality) => FmiError::error(format!(
+            "{function}: \"{name}\" is an {}: it cannot be set",
+            causality.as_str()
+        )),
+        Refusal::FixedAfterInitialization => FmiError::error(format!(
+            "{function}: \"{name}\" is a fixed parameter: it can only be set before \
+             fmi2ExitInitializationMode"
+        )),
+        Refusal::NotFinite(x) => FmiError::error(format!(
+            "{function}: \"{name}\" = {x} rejected: values must be finite"
+        )),
+        Refusal::OutOfRange { value, min, max } => FmiError::error(format!(
+            "{function}: \"{name}\" = {value} is outside its range [{}, {}]",
+            min.map_or("-inf".into(), |v| v.to_string()),
+            max.map_or("inf".into(), |v| v.to_string())
+        )),
+    }
+}
+
 const CAT_EVENTS: usize = 3;
 const CAT_CALLS: usize = 4;
 
@@ -236,6 +292,29 @@ impl<M: Model> Instance<M> {
             log_on: [logging_on; LOG_CATEGORIES.len()],
             pending_logs: Vec::new(),
         }
+    }
+
+    /// An instance stepping (state stepComplete at time 0) around `model`, a model that
+    /// went through [`Model::initialize`]: what [`crate::parameters::retune`] sets on.
+    pub(crate) fn stepping(model: M) -> Self {
+        Self {
+            name: M::info().model_identifier.to_owned(),
+            model,
+            phase: StepComplete,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            last_successful_time: 0.0,
+            dirty: true,
+            log_on: [false; LOG_CATEGORIES.len()],
+            pending_logs: Vec::new(),
+        }
+    }
+
+    /// The model, its outputs brought up to date (as a get would).
+    pub(crate) fn into_model(mut self) -> M {
+        self.refresh();
+        self.model
     }
 
     pub fn phase(&self) -> Phase {
@@ -350,10 +429,15 @@ impl<M: Model> Instance<M> {
 
     pub fn exit_initialization_mode(&mut self) -> FmiResult<()> {
         self.require("fmi2ExitInitializationMode", allowed::EXIT_INIT)?;
+        self.initialize_model()
+            .map_err(|m| FmiError::error(format!("fmi2ExitInitializationMode: {m}")))
+    }
+
+    /// The work of fmi2ExitInitializationMode once the call is legal: [`Model::initialize`]
+    /// on a copy, kept only if it succeeds; the model's message otherwise.
+    pub(crate) fn initialize_model(&mut self) -> Result<(), String> {
         let mut model = self.model.clone();
-        model
-            .initialize(self.start_time)
-            .map_err(|m| FmiError::error(format!("fmi2ExitInitializationMode: {m}")))?;
+        model.initialize(self.start_time)?;
         self.model = model;
         self.phase = StepComplete;
         self.dirty = true;
@@ -531,7 +615,8 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks that `value` may be assigned to `var` now; returns whether it is a
-    /// tunable parameter changed while stepping (the model must then accept it).
+    /// tunable parameter changed while stepping (the model must then accept it). The
+    /// checks of every fmi2Set* (and of [`crate::parameters`]), as an error message.
     fn check_set(
         &self,
         function: &str,
@@ -539,22 +624,24 @@ impl<M: Model> Instance<M> {
         var: &Variable<M>,
         value: &Typed,
     ) -> FmiResult<bool> {
-        let name = var.name;
+        self.check_value(var, value)
+            .map_err(|r| refusal_error(function, vr, var, &r))
+    }
+
+    /// The checks of [`check_set`](Self::check_set), with the reason of a refusal as data.
+    fn check_value(&self, var: &Variable<M>, value: &Typed) -> Result<bool, Refusal> {
         if var.value.kind() != value.kind() {
-            return Err(wrong_type(function, vr, var, value.kind()));
+            return Err(Refusal::WrongType {
+                expected: var.value.kind(),
+                got: value.kind(),
+            });
         }
         let retune = match (var.causality, self.phase) {
             (Causality::Output | Causality::Local, _) => {
-                return Err(FmiError::error(format!(
-                    "{function}: \"{name}\" is an {}: it cannot be set",
-                    var.causality.as_str()
-                )));
+                return Err(Refusal::NotSettable(var.causality));
             }
             (Causality::Parameter, StepComplete) if var.variability != Variability::Tunable => {
-                return Err(FmiError::error(format!(
-                    "{function}: \"{name}\" is a fixed parameter: it can only be set before \
-                     fmi2ExitInitializationMode"
-                )));
+                return Err(Refusal::FixedAfterInitialization);
             }
             (Causality::Parameter, StepComplete) => true,
             _ => false,
@@ -566,18 +653,16 @@ impl<M: Model> Instance<M> {
         };
         if let Some(x) = numeric {
             if !x.is_finite() {
-                return Err(FmiError::error(format!(
-                    "{function}: \"{name}\" = {x} rejected: values must be finite"
-                )));
+                return Err(Refusal::NotFinite(x));
             }
             let below = var.min.is_some_and(|min| x < min);
             let above = var.max.is_some_and(|max| x > max);
             if below || above {
-                return Err(FmiError::error(format!(
-                    "{function}: \"{name}\" = {x} is outside its range [{}, {}]",
-                    var.min.map_or("-inf".into(), |v| v.to_string()),
-                    var.max.map_or("inf".into(), |v| v.to_string())
-                )));
+                return Err(Refusal::OutOfRange {
+                    value: x,
+                    min: var.min,
+                    max: var.max,
+                });
             }
         }
         Ok(retune)
@@ -594,12 +679,36 @@ impl<M: Model> Instance<M> {
         typed: impl Fn(&T) -> Typed,
     ) -> FmiResult<()> {
         self.require(function, allowed::SET)?;
-        let mut retune = false;
-        for (&vr, value) in vrs.iter().zip(values) {
-            let var = self.lookup(function, vr)?;
-            retune |= self.check_set(function, vr, var, &typed(value))?;
-        }
+        self.try_set(vrs, values, typed).map_err(|f| match f {
+            SetFailure::UnknownReference(i) => unknown_reference::<M>(function, vrs[i]),
+            SetFailure::Refused { index, refusal } => {
+                let vr = vrs[index];
+                refusal_error(function, vr, &M::variables()[vr as usize], &refusal)
+            }
+            SetFailure::Rejected(message) => {
+                FmiError::error(format!("{function}: {message}; the old values are kept"))
+            }
+        })
+    }
+
+    /// The body of [`set`](Self::set) once the call is legal in the current state, with
+    /// the reason of a failure as data (for [`crate::parameters`]). All or nothing.
+    pub(crate) fn try_set<T>(
+        &mut self,
+        vrs: &[u32],
+        values: &[T],
+        typed: impl Fn(&T) -> Typed,
+    ) -> Result<(), SetFailure> {
         let vars = M::variables();
+        let mut retune = false;
+        for (index, (&vr, value)) in vrs.iter().zip(values).enumerate() {
+            let var = vars
+                .get(vr as usize)
+                .ok_or(SetFailure::UnknownReference(index))?;
+            retune |= self
+                .check_value(var, &typed(value))
+                .map_err(|refusal| SetFailure::Refused { index, refusal })?;
+        }
         let old: Vec<Typed> = if retune {
             vrs.iter()
                 .map(|&vr| current(&vars[vr as usize].value, &self.model))
@@ -614,9 +723,7 @@ impl<M: Model> Instance<M> {
             for (&vr, value) in vrs.iter().zip(old) {
                 assign(&vars[vr as usize].value, &mut self.model, value);
             }
-            return Err(FmiError::error(format!(
-                "{function}: {message}; the old values are kept"
-            )));
+            return Err(SetFailure::Rejected(message));
         }
         self.dirty = true;
         Ok(())

@@ -6,6 +6,7 @@
 //! - [`instance`]: the FMI 2.0 Co-Simulation state machine and get/set dispatch (safe);
 //! - [`state`]: the versioned, checksummed serialized FMU state (safe);
 //! - [`description`]: `modelDescription.xml`, GUID and HTML documentation (safe);
+//! - [`parameters`]: parameters set by name with the checks of the C calls (safe);
 //! - [`abi`]: the C ABI, the only `unsafe` code of the project, with `catch_unwind`
 //!   on every entry point and logging through the importer's callback.
 #![deny(unsafe_code)]
@@ -15,8 +16,12 @@ pub mod ctypes;
 pub mod description;
 pub mod instance;
 pub mod model;
+pub mod parameters;
 pub mod state;
 
 pub use model::*;
+pub use parameters::{
+    ParamValue, ParameterError, ParameterErrorKind, ParameterInfo, retune, with_parameters,
+};
 
 include!("macro.rs");

@@ -156,6 +156,12 @@ impl<M: Model> Fmu<M> {
         let v = i32::from(v);
         unsafe { abi::set_boolean::<M>(self.c, &r, 1, &v) }
     }
+    pub fn set_string(&self, name: &str, v: &str) -> u32 {
+        let r = vr::<M>(name);
+        let v = CString::new(v).unwrap();
+        let p = v.as_ptr();
+        unsafe { abi::set_string::<M>(self.c, &r, 1, &p) }
+    }
     pub fn get_real(&self, name: &str) -> Result<f64, u32> {
         let r = vr::<M>(name);
         let mut v = f64::NAN;
