@@ -1,0 +1,101 @@
+//! Why a call of [`Instance`](super::Instance) is refused: the reasons of a refused set
+//! as data ([`Refusal`], [`SetFailure`], also read by [`crate::parameters`]) and the
+//! messages the C layer logs, built out of line (the calls that succeed carry none of it).
+
+use crate::instance::FmiError;
+use crate::model::{Causality, Kind, Model, Variable};
+
+#[cold]
+#[inline(never)]
+pub(super) fn unknown_reference<M: Model>(function: &str, vr: u32) -> FmiError {
+    FmiError::error(format!(
+        "{function}: unknown value reference {vr} ({} has {} variables, 0..{})",
+        M::info().model_identifier,
+        M::variables().len(),
+        M::variables().len().saturating_sub(1)
+    ))
+}
+
+#[cold]
+#[inline(never)]
+pub(super) fn not_finite<M: Model>(function: &str, vrs: &[u32], out: &[f64]) -> FmiError {
+    let i = out.iter().position(|x| !x.is_finite()).unwrap_or(0);
+    FmiError::error(format!(
+        "{function}: \"{}\" = {} is not finite: the equations overflow for the current \
+         parameters and inputs",
+        M::variables()[vrs[i] as usize].name,
+        out[i]
+    ))
+}
+
+#[cold]
+#[inline(never)]
+pub(super) fn wrong_type<M>(function: &str, vr: u32, var: &Variable<M>, kind: Kind) -> FmiError {
+    FmiError::error(format!(
+        "{function}: value reference {vr} is \"{}\", a {} variable, not {}",
+        var.name,
+        var.value.type_name(),
+        kind.name()
+    ))
+}
+
+/// Why a value may not be assigned to a variable now (the checks of every fmi2Set*).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Refusal {
+    WrongType {
+        expected: Kind,
+        got: Kind,
+    },
+    /// An output or a local.
+    NotSettable(Causality),
+    FixedAfterInitialization,
+    NotFinite(f64),
+    OutOfRange {
+        value: f64,
+        min: Option<f64>,
+        max: Option<f64>,
+    },
+}
+
+/// Why `Instance::try_set` changed nothing; `index` is the position in the call's arrays.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum SetFailure {
+    UnknownReference(usize),
+    Refused {
+        index: usize,
+        refusal: Refusal,
+    },
+    /// The model's [`Model::retune`] refused the new tuning (its message).
+    Rejected(String),
+}
+
+/// The message fmi2Set* logs for a refusal of `var` (value reference `vr`).
+#[cold]
+#[inline(never)]
+pub(super) fn refusal_error<M>(
+    function: &str,
+    vr: u32,
+    var: &Variable<M>,
+    refusal: &Refusal,
+) -> FmiError {
+    let name = var.name;
+    match refusal {
+        Refusal::WrongType { got, .. } => wrong_type(function, vr, var, *got),
+        Refusal::NotSettable(causality) => FmiError::error(format!(
+            "{function}: \"{name}\" is an {}: it cannot be set",
+            causality.as_str()
+        )),
+        Refusal::FixedAfterInitialization => FmiError::error(format!(
+            "{function}: \"{name}\" is a fixed parameter: it can only be set before \
+             fmi2ExitInitializationMode"
+        )),
+        Refusal::NotFinite(x) => FmiError::error(format!(
+            "{function}: \"{name}\" = {x} rejected: values must be finite"
+        )),
+        Refusal::OutOfRange { value, min, max } => FmiError::error(format!(
+            "{function}: \"{name}\" = {value} is outside its range [{}, {}]",
+            min.map_or("-inf".into(), |v| v.to_string()),
+            max.map_or("inf".into(), |v| v.to_string())
+        )),
+    }
+}
