@@ -62,6 +62,11 @@ pub enum Phase {
 
 use Phase::*;
 
+mod errors;
+
+pub(crate) use errors::{Refusal, SetFailure};
+use errors::{not_finite, refusal_error, unknown_reference, wrong_type};
+
 /// Where each group of calls is legal (the table of sec. 4.2.4).
 pub mod allowed {
     use super::Phase::{self, *};
@@ -185,40 +190,6 @@ impl Typed {
     }
 }
 
-#[cold]
-#[inline(never)]
-fn unknown_reference<M: Model>(function: &str, vr: u32) -> FmiError {
-    FmiError::error(format!(
-        "{function}: unknown value reference {vr} ({} has {} variables, 0..{})",
-        M::info().model_identifier,
-        M::variables().len(),
-        M::variables().len().saturating_sub(1)
-    ))
-}
-
-#[cold]
-#[inline(never)]
-fn not_finite<M: Model>(function: &str, vrs: &[u32], out: &[f64]) -> FmiError {
-    let i = out.iter().position(|x| !x.is_finite()).unwrap_or(0);
-    FmiError::error(format!(
-        "{function}: \"{}\" = {} is not finite: the equations overflow for the current \
-         parameters and inputs",
-        M::variables()[vrs[i] as usize].name,
-        out[i]
-    ))
-}
-
-#[cold]
-#[inline(never)]
-fn wrong_type<M>(function: &str, vr: u32, var: &Variable<M>, kind: Kind) -> FmiError {
-    FmiError::error(format!(
-        "{function}: value reference {vr} is \"{}\", a {} variable, not {}",
-        var.name,
-        var.value.type_name(),
-        kind.name()
-    ))
-}
-
 const CAT_EVENTS: usize = 3;
 const CAT_CALLS: usize = 4;
 
@@ -236,6 +207,29 @@ impl<M: Model> Instance<M> {
             log_on: [logging_on; LOG_CATEGORIES.len()],
             pending_logs: Vec::new(),
         }
+    }
+
+    /// An instance stepping (state stepComplete at time 0) around `model`, a model that
+    /// went through [`Model::initialize`]: what [`crate::parameters::retune`] sets on.
+    pub(crate) fn stepping(model: M) -> Self {
+        Self {
+            name: M::info().model_identifier.to_owned(),
+            model,
+            phase: StepComplete,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            last_successful_time: 0.0,
+            dirty: true,
+            log_on: [false; LOG_CATEGORIES.len()],
+            pending_logs: Vec::new(),
+        }
+    }
+
+    /// The model, its outputs brought up to date (as a get would).
+    pub(crate) fn into_model(mut self) -> M {
+        self.refresh();
+        self.model
     }
 
     pub fn phase(&self) -> Phase {
@@ -350,10 +344,15 @@ impl<M: Model> Instance<M> {
 
     pub fn exit_initialization_mode(&mut self) -> FmiResult<()> {
         self.require("fmi2ExitInitializationMode", allowed::EXIT_INIT)?;
+        self.initialize_model()
+            .map_err(|m| FmiError::error(format!("fmi2ExitInitializationMode: {m}")))
+    }
+
+    /// The work of fmi2ExitInitializationMode once the call is legal: [`Model::initialize`]
+    /// on a copy, kept only if it succeeds; the model's message otherwise.
+    pub(crate) fn initialize_model(&mut self) -> Result<(), String> {
         let mut model = self.model.clone();
-        model
-            .initialize(self.start_time)
-            .map_err(|m| FmiError::error(format!("fmi2ExitInitializationMode: {m}")))?;
+        model.initialize(self.start_time)?;
         self.model = model;
         self.phase = StepComplete;
         self.dirty = true;
@@ -531,7 +530,8 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks that `value` may be assigned to `var` now; returns whether it is a
-    /// tunable parameter changed while stepping (the model must then accept it).
+    /// tunable parameter changed while stepping (the model must then accept it). The
+    /// checks of every fmi2Set* (and of [`crate::parameters`]), as an error message.
     fn check_set(
         &self,
         function: &str,
@@ -539,22 +539,24 @@ impl<M: Model> Instance<M> {
         var: &Variable<M>,
         value: &Typed,
     ) -> FmiResult<bool> {
-        let name = var.name;
+        self.check_value(var, value)
+            .map_err(|r| refusal_error(function, vr, var, &r))
+    }
+
+    /// The checks of [`check_set`](Self::check_set), with the reason of a refusal as data.
+    fn check_value(&self, var: &Variable<M>, value: &Typed) -> Result<bool, Refusal> {
         if var.value.kind() != value.kind() {
-            return Err(wrong_type(function, vr, var, value.kind()));
+            return Err(Refusal::WrongType {
+                expected: var.value.kind(),
+                got: value.kind(),
+            });
         }
         let retune = match (var.causality, self.phase) {
             (Causality::Output | Causality::Local, _) => {
-                return Err(FmiError::error(format!(
-                    "{function}: \"{name}\" is an {}: it cannot be set",
-                    var.causality.as_str()
-                )));
+                return Err(Refusal::NotSettable(var.causality));
             }
             (Causality::Parameter, StepComplete) if var.variability != Variability::Tunable => {
-                return Err(FmiError::error(format!(
-                    "{function}: \"{name}\" is a fixed parameter: it can only be set before \
-                     fmi2ExitInitializationMode"
-                )));
+                return Err(Refusal::FixedAfterInitialization);
             }
             (Causality::Parameter, StepComplete) => true,
             _ => false,
@@ -566,18 +568,16 @@ impl<M: Model> Instance<M> {
         };
         if let Some(x) = numeric {
             if !x.is_finite() {
-                return Err(FmiError::error(format!(
-                    "{function}: \"{name}\" = {x} rejected: values must be finite"
-                )));
+                return Err(Refusal::NotFinite(x));
             }
             let below = var.min.is_some_and(|min| x < min);
             let above = var.max.is_some_and(|max| x > max);
             if below || above {
-                return Err(FmiError::error(format!(
-                    "{function}: \"{name}\" = {x} is outside its range [{}, {}]",
-                    var.min.map_or("-inf".into(), |v| v.to_string()),
-                    var.max.map_or("inf".into(), |v| v.to_string())
-                )));
+                return Err(Refusal::OutOfRange {
+                    value: x,
+                    min: var.min,
+                    max: var.max,
+                });
             }
         }
         Ok(retune)
@@ -594,12 +594,36 @@ impl<M: Model> Instance<M> {
         typed: impl Fn(&T) -> Typed,
     ) -> FmiResult<()> {
         self.require(function, allowed::SET)?;
-        let mut retune = false;
-        for (&vr, value) in vrs.iter().zip(values) {
-            let var = self.lookup(function, vr)?;
-            retune |= self.check_set(function, vr, var, &typed(value))?;
-        }
+        self.try_set(vrs, values, typed).map_err(|f| match f {
+            SetFailure::UnknownReference(i) => unknown_reference::<M>(function, vrs[i]),
+            SetFailure::Refused { index, refusal } => {
+                let vr = vrs[index];
+                refusal_error(function, vr, &M::variables()[vr as usize], &refusal)
+            }
+            SetFailure::Rejected(message) => {
+                FmiError::error(format!("{function}: {message}; the old values are kept"))
+            }
+        })
+    }
+
+    /// The body of [`set`](Self::set) once the call is legal in the current state, with
+    /// the reason of a failure as data (for [`crate::parameters`]). All or nothing.
+    pub(crate) fn try_set<T>(
+        &mut self,
+        vrs: &[u32],
+        values: &[T],
+        typed: impl Fn(&T) -> Typed,
+    ) -> Result<(), SetFailure> {
         let vars = M::variables();
+        let mut retune = false;
+        for (index, (&vr, value)) in vrs.iter().zip(values).enumerate() {
+            let var = vars
+                .get(vr as usize)
+                .ok_or(SetFailure::UnknownReference(index))?;
+            retune |= self
+                .check_value(var, &typed(value))
+                .map_err(|refusal| SetFailure::Refused { index, refusal })?;
+        }
         let old: Vec<Typed> = if retune {
             vrs.iter()
                 .map(|&vr| current(&vars[vr as usize].value, &self.model))
@@ -614,9 +638,7 @@ impl<M: Model> Instance<M> {
             for (&vr, value) in vrs.iter().zip(old) {
                 assign(&vars[vr as usize].value, &mut self.model, value);
             }
-            return Err(FmiError::error(format!(
-                "{function}: {message}; the old values are kept"
-            )));
+            return Err(SetFailure::Rejected(message));
         }
         self.dirty = true;
         Ok(())
