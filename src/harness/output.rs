@@ -1,11 +1,11 @@
 //! Writing a run: CSV (a header of variable names, `time` first) and the phase-plane
-//! plot `e` vs `e'` of the paper's Fig. 6 and 7 (SVG, plotters).
+//! plot `e` vs `e'` of the paper's Fig. 6 and 7 (SVG, the line charts of jointdf-charts).
 
 use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
 
-use plotters::prelude::*;
+use jointdf_charts::{LinePlot, LineRow, Series, line_chart_row};
 
 use super::{Error, RunResult};
 
@@ -50,93 +50,39 @@ pub fn write_csv(result: &RunResult, path: &Path) -> Result<(), Error> {
     f.flush().map_err(io)
 }
 
-fn range(v: &[f64]) -> (f64, f64) {
-    let (lo, hi) = v
-        .iter()
-        .filter(|x| x.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-9 * (1.0 + hi.abs().max(lo.abs())));
-    (lo - pad, hi + pad)
-}
-
-/// A tick label: 4 significant digits, no `-0`.
-fn tick(v: &f64) -> String {
-    if v.abs() < 1e-12 {
-        return "0".to_owned();
-    }
-    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
-    let s = format!("{v:.digits$}");
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_owned()
-    } else {
-        s
-    }
-}
-
-/// The phase plane `e` vs `e'` of both joints, side by side, as SVG at `path`.
+/// The phase plane `e` vs `e'` of both joints, side by side, as SVG at `path`; each
+/// curve starts at the small open circle.
 pub fn write_phase_plot(result: &RunResult, title: &str, path: &Path) -> Result<(), Error> {
-    let err = |e: String| Error::Io {
-        path: path.to_owned(),
-        message: format!("cannot draw the plot: {e}"),
+    let panels = result
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(j, s)| {
+            let mut p = LinePlot::new(format!("joint {}", j + 1), "e [rad]", "e' [rad/s]");
+            p.series.push(Series {
+                mark_start: true,
+                ..Series::new("", s.e.iter().copied().zip(s.de.iter().copied()).collect())
+            });
+            p
+        })
+        .collect();
+    let row = LineRow {
+        size: (1100, 520),
+        ..LineRow::new(title, panels)
     };
-    let root = SVGBackend::new(path, (1100, 520)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let root = root
-        .titled(title, ("sans-serif", 20))
-        .map_err(|e| err(e.to_string()))?;
-    let panels = root.split_evenly((1, 2));
-    for (j, area) in panels.iter().enumerate() {
-        let s = &result.joints[j];
-        let (x0, x1) = range(&s.e);
-        let (y0, y1) = range(&s.de);
-        let mut chart = ChartBuilder::on(area)
-            .caption(format!("joint {}", j + 1), ("sans-serif", 16))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .x_desc("e [rad]")
-            .y_desc("e' [rad/s]")
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .draw_series(LineSeries::new(
-                s.e.iter().zip(&s.de).map(|(&x, &y)| (x, y)),
-                &BLUE,
-            ))
-            .map_err(|e| err(e.to_string()))?;
-        if let (Some(&x), Some(&y)) = (s.e.first(), s.de.first()) {
-            chart
-                .draw_series(std::iter::once(Circle::new((x, y), 4, RED.filled())))
-                .map_err(|e| err(e.to_string()))?;
-        }
-    }
-    root.present().map_err(|e| err(e.to_string()))
+    let svg = line_chart_row(&row).map_err(|e| Error::Io {
+        path: path.to_owned(),
+        message: format!("cannot draw the plot: {}", e.0),
+    })?;
+    std::fs::write(path, svg).map_err(|e| Error::Io {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn tick_labels_are_short() {
-        assert_eq!(tick(&-0.0), "0");
-        assert_eq!(tick(&-1e-17), "0");
-        assert_eq!(tick(&0.05), "0.05");
-        assert_eq!(tick(&-0.25), "-0.25");
-        assert_eq!(tick(&1234.6), "1235");
-        assert_eq!(tick(&0.000123456), "0.0001235");
-    }
 
     #[test]
     fn numbers_read_back_exactly() {
