@@ -175,7 +175,7 @@ fn errors_name_the_problem() {
     assert_eq!(o.status.code(), Some(2));
     let m = stderr(&o);
     assert!(
-        m.contains("VSC has no parameter omega") && m.contains("omega_n"),
+        m.contains("VSC: omega: no such parameter") && m.contains("omega_n"),
         "{m}"
     );
     assert!(!dir.join("bad/sweep.jsonl").exists());
@@ -187,7 +187,7 @@ fn errors_name_the_problem() {
     .unwrap();
     let m = stderr(&jointdf(&[], &[&bad]));
     assert!(
-        m.contains("point 2") && m.contains("outside VSC's range"),
+        m.contains("point 2") && m.contains("VSC: K = -50: outside the declared range"),
         "{m}"
     );
     // An unknown key of the sweep file, with its line.

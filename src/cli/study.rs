@@ -14,10 +14,12 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use fmi2_export::{ParamValue, with_parameters};
 use jointdf::classify::{self, Behaviour, Class};
 use jointdf::harness::{self, Fmus, Joint, RunOptions, Scenario, Value};
 use jointdf_df::{Bounds, ControllerDf, PlantDf, Prediction, SolveOptions};
-use jointdf_physics::controllers::{PidParams, SurfaceOrder, VscParams};
+use jointdf_fmus::{pid::PidFmu, robot2r::Robot2R, vsc::Vsc};
+use jointdf_physics::controllers::{PidParams, VscParams};
 use jointdf_physics::robot::{JointModel, RobotParams};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -122,7 +124,9 @@ impl Controller {
             Controller::Pid { .. } => "PID".into(),
         }
     }
-    pub fn df(&self) -> ControllerDf {
+    /// The controller's FMU parameters (VSC.fmu or PID.fmu names), the one description
+    /// the prediction and the co-simulation both take.
+    pub fn parameters(&self) -> Vec<(&'static str, ParamValue)> {
         match *self {
             Controller::Vsc {
                 order,
@@ -131,26 +135,42 @@ impl Controller {
                 c,
                 xi,
                 omega_n,
-            } => ControllerDf::Vsc(VscParams {
-                order: SurfaceOrder::from_code(order).unwrap_or(SurfaceOrder::First),
-                k,
-                tau_max,
-                c,
-                xi,
-                omega_n,
-            }),
+            } => vec![
+                ("order", ParamValue::Integer(order)),
+                ("K", ParamValue::Real(k)),
+                ("tau_max", ParamValue::Real(tau_max)),
+                ("c", ParamValue::Real(c)),
+                ("xi", ParamValue::Real(xi)),
+                ("omega_n", ParamValue::Real(omega_n)),
+            ],
             Controller::Pid {
                 kp,
                 ki,
                 kd,
                 tau_max,
-            } => ControllerDf::Pid(PidParams {
-                kp,
-                ki,
-                kd,
-                tau_max,
-            }),
+            } => vec![
+                ("Kp", ParamValue::Real(kp)),
+                ("Ki", ParamValue::Real(ki)),
+                ("Kd", ParamValue::Real(kd)),
+                ("tau_max", ParamValue::Real(tau_max)),
+            ],
         }
+    }
+
+    /// The controller's describing function, its parameters set through the FMU's
+    /// variable table with the FMU's checks (an `order` other than 1 or 2, a negative gain:
+    /// an error, as the FMU would refuse them).
+    pub fn df(&self) -> Result<ControllerDf, String> {
+        let p = self.parameters();
+        match self {
+            Controller::Vsc { .. } => {
+                with_parameters::<Vsc>(&p).map(|m| ControllerDf::Vsc(m.params))
+            }
+            Controller::Pid { .. } => {
+                with_parameters::<PidFmu>(&p).map(|m| ControllerDf::Pid(m.params))
+            }
+        }
+        .map_err(|e| e.to_string())
     }
     fn joint(&self) -> Joint {
         match *self {
@@ -198,39 +218,54 @@ pub struct Case {
 }
 
 impl Case {
-    fn robot_params(&self) -> RobotParams {
-        let mut p = RobotParams::default();
-        let j = &mut p.joints[self.joint - 1];
+    /// What the case sets on Robot2R (FMU names): the model of the joint under test and
+    /// its phenomenon's parameter, its initial displacement, the coupling. Everything
+    /// else keeps the FMU's start values (MODEL.md's tables).
+    fn robot_table(&self) -> Vec<(String, ParamValue)> {
+        let j = self.joint;
+        let model = match self.plant {
+            Plant::Rigid => JointModel::Rigid,
+            Plant::Friction { .. } => JointModel::Friction,
+            Plant::Backlash { .. } => JointModel::Backlash,
+            Plant::Flexible => JointModel::Flexible,
+        };
+        let mut t = vec![(format!("model{j}"), ParamValue::Integer(model.code()))];
         match self.plant {
-            Plant::Rigid => j.model = JointModel::Rigid,
-            Plant::Friction { fs } => {
-                j.model = JointModel::Friction;
-                j.fs = fs;
-            }
-            Plant::Backlash { eps } => {
-                j.model = JointModel::Backlash;
-                j.eps = eps;
-            }
-            Plant::Flexible => j.model = JointModel::Flexible,
+            Plant::Friction { fs } => t.push((format!("Fs{j}"), ParamValue::Real(fs))),
+            Plant::Backlash { eps } => t.push((format!("eps{j}"), ParamValue::Real(eps))),
+            Plant::Rigid | Plant::Flexible => {}
         }
-        p.decoupled = self.decoupled;
-        p.q0[self.joint - 1] = Q0;
-        p
+        t.push((format!("q{j}_0"), ParamValue::Real(Q0)));
+        t.push(("decoupled".into(), ParamValue::Boolean(self.decoupled)));
+        t
+    }
+
+    /// The arm's parameters as Robot2R.fmu will have them: [`Case::robot_table`] set
+    /// through its variable table with the FMU's checks.
+    fn robot_params(&self) -> Result<RobotParams, String> {
+        let t = self.robot_table();
+        let given: Vec<(&str, ParamValue)> =
+            t.iter().map(|(n, v)| (n.as_str(), v.clone())).collect();
+        with_parameters::<Robot2R>(&given)
+            .map(|m| m.params)
+            .map_err(|e| format!("{}: {e}", self.id))
     }
 
     fn scenario(&self, fmu_dir: &Path) -> Scenario {
-        let p = self.robot_params();
+        let robot: BTreeMap<String, Value> = self
+            .robot_table()
+            .into_iter()
+            .map(|(n, v)| {
+                let v = match v {
+                    ParamValue::Integer(i) => Value::Integer(i64::from(i)),
+                    ParamValue::Boolean(b) => Value::Boolean(b),
+                    ParamValue::Real(x) => Value::Real(x),
+                    ParamValue::String(_) => unreachable!("Robot2R has no String parameter"),
+                };
+                (n, v)
+            })
+            .collect();
         let j = self.joint;
-        let jp = &p.joints[j - 1];
-        let mut robot: BTreeMap<String, Value> = BTreeMap::new();
-        robot.insert(
-            format!("model{j}"),
-            Value::Integer(i64::from(jp.model.code())),
-        );
-        robot.insert(format!("Fs{j}"), Value::Real(jp.fs));
-        robot.insert(format!("eps{j}"), Value::Real(jp.eps));
-        robot.insert(format!("q{j}_0"), Value::Real(Q0));
-        robot.insert("decoupled".into(), Value::Boolean(self.decoupled));
         let under_test = self.controller.joint();
         let other = match self.controller {
             Controller::Pid { .. } => Controller::Pid {
@@ -434,9 +469,9 @@ pub fn cases(quick: bool) -> Vec<Case> {
     out
 }
 
-fn parameters(case: &Case) -> BTreeMap<String, f64> {
+fn parameters(case: &Case) -> Result<BTreeMap<String, f64>, String> {
     let mut m = BTreeMap::new();
-    let p = case.robot_params();
+    let p = case.robot_params()?;
     let j = &p.joints[case.joint - 1];
     let n = case.joint;
     m.insert(format!("q{n}_0"), Q0);
@@ -491,14 +526,14 @@ fn parameters(case: &Case) -> BTreeMap<String, f64> {
     }
     m.insert("stop_time".into(), case.stop_time);
     m.insert("step".into(), case.step);
-    m
+    Ok(m)
 }
 
 fn predict(case: &Case, quick: bool) -> Result<Vec<Prediction>, String> {
-    let mut p = case.robot_params();
+    let mut p = case.robot_params()?;
     p.decoupled = true;
     let plant = PlantDf::from_robot(&p, case.joint - 1).map_err(|e| e.to_string())?;
-    predict_plant(&plant, &case.controller.df(), quick)
+    predict_plant(&plant, &case.controller.df()?, quick)
 }
 
 /// The limit cycles predicted for a decoupled plant under a controller, with the study's
@@ -652,7 +687,7 @@ fn run_case(
         plant: case.plant,
         controller: case.controller.clone(),
         decoupled: case.decoupled,
-        parameters: parameters(case),
+        parameters: parameters(case)?,
         prediction,
         prediction_error,
         simulation,

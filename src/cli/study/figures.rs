@@ -201,7 +201,7 @@ fn joint2(plant: Plant) -> Result<PlantDf, String> {
         stop_time: 0.0,
         step: 0.0,
     };
-    PlantDf::from_robot(&case.robot_params(), 1).map_err(|e| e.to_string())
+    PlantDf::from_robot(&case.robot_params()?, 1).map_err(|e| e.to_string())
 }
 
 fn plant_chart(plant: Plant, quick: bool) -> Result<(String, Vec<ComplexCurve>), String> {
@@ -223,14 +223,14 @@ fn plant_chart(plant: Plant, quick: bool) -> Result<(String, Vec<ComplexCurve>),
     Ok((format!("{} joint 2", plant.name()), curves))
 }
 
-fn vsc_curves(order: i32, quick: bool) -> Vec<ComplexCurve> {
+fn vsc_curves(order: i32, quick: bool) -> Result<Vec<ComplexCurve>, String> {
     let n = if quick { 24 } else { 60 };
     let ws = logspace(0.1, 100.0, n);
     let amps = [0.01, 0.1, 0.5, 2.0];
-    charts::controller_curves(
-        &controller_map(&Controller::vsc(order).df(), &amps, &ws),
+    Ok(charts::controller_curves(
+        &controller_map(&Controller::vsc(order).df()?, &amps, &ws),
         Family::OverFrequency,
-    )
+    ))
 }
 
 fn class_index(c: &str) -> usize {
@@ -298,7 +298,7 @@ pub fn write_all(dir: &Path, results: &Results, quick: bool) -> Result<Figures, 
             charts::controller_df_chart(
                 &format!("N_c(a, w), {label}"),
                 "w from 0.1 to 100 rad/s",
-                &vsc_curves(order, quick),
+                &vsc_curves(order, quick)?,
             ),
         )?;
     }
@@ -323,7 +323,7 @@ pub fn write_all(dir: &Path, results: &Results, quick: bool) -> Result<Figures, 
             false,
             &name,
             &format!("N_c and -1/N_p, {}", c.id),
-            charts::overlay_chart(&c.id, &sub, &vsc_curves(order, quick), np, &markers),
+            charts::overlay_chart(&c.id, &sub, &vsc_curves(order, quick)?, np, &markers),
         )?;
     }
     // Predicted against simulated amplitude and frequency.

@@ -82,7 +82,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
-use fmi2_export::{Causality, Model, Variable};
+use fmi2_export::Model;
 use jointdf::charts;
 use jointdf::classify;
 use jointdf::harness::{

@@ -2,79 +2,33 @@
 
 #[allow(unused_imports)]
 use super::*;
-use jointdf_util::closest;
+use fmi2_export::{ParamValue, with_parameters};
 
-/// Sets the parameters `values` on a fresh `M` through its variable table (the FMU's
-/// names, types and declared ranges).
+/// A fresh `M` with the parameters `values`, set through its variable table with the
+/// checks of fmi2Set* and fmi2ExitInitializationMode ([`fmi2_export::with_parameters`]):
+/// names, types, declared ranges and the model's own validation.
 pub(crate) fn through_table<M: Model>(
     values: &BTreeMap<String, Value>,
     prefix: &str,
 ) -> Result<M, String> {
-    let mut m = M::new();
-    let vars: &[Variable<M>] = M::variables();
-    let model = M::info().model_identifier;
+    let mut given = Vec::with_capacity(values.len());
     for (name, v) in values {
-        let Some(var) = vars
-            .iter()
-            .find(|x| x.name == name && x.causality == Causality::Parameter)
-        else {
-            let names: Vec<&str> = vars
-                .iter()
-                .filter(|x| x.causality == Causality::Parameter)
-                .map(|x| x.name)
-                .collect();
-            return Err(format!(
-                "{prefix}.{name}: {model} has no parameter {name} (closest: {})",
-                closest(name, &names).join(", ")
-            ));
+        let v = match v {
+            Value::Real(x) => ParamValue::Real(*x),
+            Value::Integer(i) => ParamValue::Integer(i32::try_from(*i).map_err(|_| {
+                format!("{prefix}.{name} = {i} does not fit an FMI Integer (32 bits)")
+            })?),
+            Value::Boolean(b) => ParamValue::Boolean(*b),
         };
-        let x = match (&var.value, v) {
-            (fmi2_export::Value::Real(_), Value::Real(x)) => *x,
-            (fmi2_export::Value::Real(_), Value::Integer(i)) => *i as f64,
-            (fmi2_export::Value::Integer(_), Value::Integer(i)) => *i as f64,
-            (fmi2_export::Value::Boolean(_), Value::Boolean(b)) => f64::from(u8::from(*b)),
-            (t, v) => {
-                return Err(format!(
-                    "{prefix}.{name} = {v}: {model}'s {name} is a {}",
-                    t.type_name()
-                ));
-            }
-        };
-        if var.min.is_some_and(|lo| x < lo) || var.max.is_some_and(|hi| x > hi) {
-            let lo = var.min.map_or_else(|| "-inf".to_owned(), |v| v.to_string());
-            let hi = var.max.map_or_else(|| "inf".to_owned(), |v| v.to_string());
-            return Err(format!(
-                "{prefix}.{name} = {v} is outside {model}'s range [{lo}, {hi}]"
-            ));
-        }
-        match (&var.value, v) {
-            (fmi2_export::Value::Real(a), _) => {
-                if let Some(set) = a.set {
-                    set(&mut m, x);
-                }
-            }
-            (fmi2_export::Value::Integer(a), Value::Integer(i)) => {
-                let i = i32::try_from(*i)
-                    .map_err(|_| format!("{prefix}.{name} = {i} does not fit an Integer"))?;
-                if let Some(set) = a.set {
-                    set(&mut m, i);
-                }
-            }
-            (fmi2_export::Value::Boolean(a), Value::Boolean(b)) => {
-                if let Some(set) = a.set {
-                    set(&mut m, *b);
-                }
-            }
-            _ => {}
-        }
+        given.push((name.as_str(), v));
     }
-    Ok(m)
+    with_parameters::<M>(&given).map_err(|e| format!("{prefix}: {e}"))
 }
 
 /// The point's Robot2R parameters, as the FMU will have them, validated.
 pub(crate) fn robot_params(scenario: &Scenario) -> Result<RobotParams, String> {
+    // with_parameters has run Robot2R's initialization: the parameters are valid.
     let m: Robot2R = through_table(&scenario.robot, "robot")?;
-    m.params.validate().map_err(|e| e.to_string())?;
     Ok(m.params)
 }
 
