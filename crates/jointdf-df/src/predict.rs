@@ -71,6 +71,7 @@ use crate::complex::Complex;
 use crate::controller::ControllerDf;
 use crate::forced::DfError;
 use crate::plant::{Coordinate, PlantDf, PlantPoint};
+use jointdf_util::{det2, solve2};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -392,12 +393,12 @@ fn newton(
             return Some((xi, eta));
         }
         let (j, _) = jacobian(prob, xi, eta)?;
-        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        let det = det2(&j);
         if det == 0.0 || !det.is_finite() {
             return None;
         }
-        let mut dx = -(j[1][1] * f.re - j[0][1] * f.im) / det;
-        let mut de = -(-j[1][0] * f.re + j[0][0] * f.im) / det;
+        // the Newton step -J^-1 f (bit for bit the former inline Cramer's rule)
+        let [mut dx, mut de] = solve2(&j, [f.re, f.im]).map(|s| -s);
         let big = dx.abs().max(de.abs());
         if big > 1.0 {
             dx /= big;
@@ -459,7 +460,7 @@ fn finish(
         return None;
     }
     let (j, da) = jacobian(prob, xi, eta)?;
-    let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+    let det = det2(&j);
     // Transform to (ln a, ln w): d ln a = da0 dxi + da1 deta; det scales by 1/da0.
     if da[0] == 0.0 || !da[0].is_finite() {
         return None;

@@ -99,12 +99,14 @@
 
 #![forbid(unsafe_code)]
 
+mod algebraic;
 pub mod classify;
 pub mod fmu;
 pub mod fmulog;
 mod master;
 pub mod output;
 mod scenario;
+mod setup;
 pub mod ssp;
 
 use std::fmt;
@@ -113,7 +115,8 @@ use std::path::PathBuf;
 pub use fmu::Fmu;
 pub use master::{Fmus, JointSeries, RunOptions, RunResult, RunStats, run, run_partial, run_with};
 pub use scenario::{
-    ControllerKind, Joint, LoopMode, Master, Origin, Reference, Scenario, Value, default_fmu_dir,
+    ControllerKind, Joint, LoopMode, Master, Origin, Reference, SCENARIO_KEYS, Scenario, Value,
+    default_fmu_dir,
 };
 
 /// What went wrong; `Display` is one line.

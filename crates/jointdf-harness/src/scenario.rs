@@ -436,6 +436,20 @@ pub fn default_fmu_dir() -> PathBuf {
 // ------------------------------------------------------------------------ TOML
 type Params = BTreeMap<toml::Spanned<String>, toml::Spanned<toml::Value>>;
 
+/// The top-level keys of a scenario file (the fields of `RawScenario`, tested to agree).
+pub const SCENARIO_KEYS: [&str; 10] = [
+    "description",
+    "fmu_dir",
+    "start_time",
+    "stop_time",
+    "step",
+    "master",
+    "loop",
+    "robot",
+    "joint1",
+    "joint2",
+];
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScenario {
@@ -763,5 +777,26 @@ reference = { type = "sinusoid", amplitude = 0.1, frequency = 2.0 }
             .unwrap_err()
             .to_string();
         assert!(m.contains("not a multiple of step"), "{m}");
+    }
+}
+
+#[cfg(test)]
+mod key_list_tests {
+    use super::*;
+
+    /// serde's refusal of an unknown key lists the fields of `RawScenario`: they are
+    /// exactly `SCENARIO_KEYS`.
+    #[test]
+    fn scenario_keys_are_the_fields_of_the_scenario_file() {
+        let e = toml::from_str::<RawScenario>("no_such_key = 1")
+            .err()
+            .unwrap();
+        let msg = e.to_string();
+        let listed: Vec<&str> = msg.split('`').skip(3).step_by(2).collect();
+        let mut want = SCENARIO_KEYS.to_vec();
+        let mut got = listed.clone();
+        want.sort_unstable();
+        got.sort_unstable();
+        assert_eq!(got, want, "{msg}");
     }
 }

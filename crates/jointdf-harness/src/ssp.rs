@@ -37,7 +37,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use super::master::check_parameters;
+use super::setup::check_parameters;
 use super::{ControllerKind, Error, Fmus, Master, Scenario, Value};
 
 fn esc(s: &str) -> String {

@@ -84,14 +84,8 @@ pub(crate) fn parse_coeffs(s: &str, what: &str) -> Result<Vec<f64>, Failure> {
 
 /// Suggestion for a mistyped name.
 pub(crate) fn unknown(kind: &str, given: &str, choices: &[&str]) -> Failure {
-    let best = choices
-        .iter()
-        .map(|c| (strsim::jaro_winkler(given, c), *c))
-        .max_by(|a, b| a.0.total_cmp(&b.0));
-    let hint = match best {
-        Some((score, c)) if score > 0.8 => format!(" (did you mean '{c}'?)"),
-        _ => String::new(),
-    };
+    let hint = jointdf_util::did_you_mean(given, choices, 0.8)
+        .map_or_else(String::new, |c| format!(" (did you mean '{c}'?)"));
     Failure::usage(format!(
         "unknown {kind} '{given}'{hint}; expected one of: {}",
         choices.join(", ")

@@ -499,18 +499,7 @@ impl Sweep {
 
 /// The first segment of a key must be a scenario key.
 pub(crate) fn check_key(key: &str) -> Result<(), String> {
-    const TOP: [&str; 10] = [
-        "description",
-        "start_time",
-        "stop_time",
-        "step",
-        "master",
-        "loop",
-        "robot",
-        "joint1",
-        "joint2",
-        "fmu_dir",
-    ];
+    const TOP: [&str; 10] = harness::SCENARIO_KEYS;
     let first = key.split('.').next().unwrap_or("");
     if first == "fmu_dir" {
         return Err("fmu_dir is where the FMUs are, not a parameter: use --fmu-dir".into());
