@@ -19,8 +19,9 @@ controllers (INTERFACE.md, MODEL.md sec. 3 and 4):
   symbols are exported, logCalls follows fmi2SetDebugLogging.
 
 The FMUs are looked for in $JOINTDF_FMU_DIR, by default where fmu-build writes them
-($CARGO_TARGET_DIR/fmu, or <repo>/target/fmu). If one is missing the module is skipped,
-unless the environment variable CI is set: then a missing FMU is a failure.
+($CARGO_TARGET_DIR/fmu, or <repo>/target/fmu; tests/conftest.py). If one is missing the
+module is skipped, unless the environment variable CI is set: then a missing FMU is a
+failure.
 """
 
 from __future__ import annotations
@@ -50,33 +51,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
+# the FMU directory ($JOINTDF_FMU_DIR, $CARGO_TARGET_DIR/fmu or target/fmu) and the
+# missing-FMU skip (a failure under CI): tests/conftest.py
+from conftest import FMU_PATHS, require_fmus  # noqa: E402
 
-
-def _fmu_dir() -> Path:
-    """$JOINTDF_FMU_DIR, else where fmu-build writes: $CARGO_TARGET_DIR/fmu or target/fmu."""
-    if os.environ.get("JOINTDF_FMU_DIR"):
-        return Path(os.environ["JOINTDF_FMU_DIR"])
-    if os.environ.get("CARGO_TARGET_DIR"):
-        return (REPO / os.environ["CARGO_TARGET_DIR"]) / "fmu"  # REPO / absolute = absolute
-    return REPO / "target" / "fmu"
-
-
-FMU_DIR = _fmu_dir()
-FMU_PATHS = {"VSC": FMU_DIR / "VSC.fmu", "PID": FMU_DIR / "PID.fmu", "Robot2R": FMU_DIR / "Robot2R.fmu"}
-BUILD_HINT = "build them with `cargo run --release -p fmu-build` (or run scripts/test.sh)"
-
-
-def _under_ci() -> bool:
-    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
-
-
-_missing = [str(p) for p in FMU_PATHS.values() if not p.is_file()]
-if _missing:
-    _reason = f"FMU file(s) missing: {', '.join(_missing)}; {BUILD_HINT}"
-    if _under_ci():
-        pytest.fail(f"{_reason} [CI is set: a missing FMU is a failure]", pytrace=False)
-    pytest.skip(_reason, allow_module_level=True)
+require_fmus()
 
 # (imported after the skip: nothing to load without FMUs)
 from fmpy import calloc, extract, free, read_model_description, simulate_fmu  # noqa: E402

@@ -9,16 +9,15 @@
   container-FMU tool runs in fmpy.simulate_fmu and matches the harness to 1e-9 (see
   test_harness_ssp.py for why the container route carries the exact comparison).
 
-The harness binary is target/release/jointdf (built by `cargo test --release`, which
-scripts/test.sh runs first; built here if missing). The FMUs are looked for as in
-test_fmus.py: $JOINTDF_FMU_DIR, $CARGO_TARGET_DIR/fmu or target/fmu; missing FMUs skip
-the module, or fail it when CI is set.
+The harness binary is the `jointdf` fixture of conftest.py (target/release/jointdf, built
+by `cargo test --release`, which scripts/test.sh runs first; built if missing). The FMUs
+are looked for as conftest.py says: $JOINTDF_FMU_DIR, $CARGO_TARGET_DIR/fmu or
+target/fmu; missing FMUs skip the module, or fail it when CI is set.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import tomllib
 from pathlib import Path
@@ -26,49 +25,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+from conftest import FMU_DIR, REPO, require_fmus
 
-
-def _target_dir() -> Path:
-    if os.environ.get("CARGO_TARGET_DIR"):
-        return REPO / os.environ["CARGO_TARGET_DIR"]
-    return REPO / "target"
-
-
-def _fmu_dir() -> Path:
-    if os.environ.get("JOINTDF_FMU_DIR"):
-        return Path(os.environ["JOINTDF_FMU_DIR"])
-    return _target_dir() / "fmu"
-
-
-FMU_DIR = _fmu_dir()
-_missing = [n for n in ("Robot2R", "VSC", "PID") if not (FMU_DIR / f"{n}.fmu").is_file()]
-if _missing:
-    _reason = (
-        f"FMU(s) {', '.join(_missing)} missing in {FMU_DIR}: build them with "
-        "`cargo run --release -p fmu-build`"
-    )
-    if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
-        pytest.fail(_reason, pytrace=False)
-    pytest.skip(_reason, allow_module_level=True)
+require_fmus()
 
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 
 TOL = 1e-9
 SCENARIOS = REPO / "scenarios"
-
-
-@pytest.fixture(scope="session")
-def jointdf() -> Path:
-    exe = _target_dir() / "release" / "jointdf"
-    if not exe.is_file():
-        subprocess.run(
-            ["cargo", "build", "--release", "-p", "jointdf", "--bin", "jointdf"],
-            cwd=REPO,
-            check=True,
-        )
-    return exe
 
 
 def run_harness(jointdf: Path, scenario: Path, tmp_path: Path, *args: str) -> np.ndarray:

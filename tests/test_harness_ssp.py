@@ -36,7 +36,7 @@ import numpy as np
 import pytest
 
 import test_harness as th  # noqa: F401  (skips the module without FMUs, like test_harness)
-from test_harness import FMU_DIR, SCENARIOS, TOL, jointdf, run_harness  # noqa: F401
+from test_harness import FMU_DIR, SCENARIOS, TOL, run_harness  # noqa: F401
 
 from fmpy import read_model_description, simulate_fmu  # noqa: E402
 from fmpy.container_fmu import Configuration  # noqa: E402

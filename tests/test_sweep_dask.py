@@ -10,8 +10,9 @@ and every table (sweep.csv) and heat map is identical, byte for byte. A Dask run
 from a journal that already holds some points and computes only the others, and the task
 code travels by value (workers need `distributed`, not jointdf_dask).
 
-The binary is target/release/jointdf (built by `cargo test --release`, which
-scripts/test.sh runs first; built here if missing); FMUs as in test_harness.py.
+The binary is the `jointdf` fixture of conftest.py (target/release/jointdf, built by
+`cargo test --release`, which scripts/test.sh runs first; built if missing); the FMUs
+and the missing-FMU skip (a failure under CI) are conftest.py's too.
 """
 
 from __future__ import annotations
@@ -25,19 +26,9 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-TARGET = REPO / os.environ.get("CARGO_TARGET_DIR", "target")
-FMU_DIR = Path(os.environ.get("JOINTDF_FMU_DIR", TARGET / "fmu"))
+from conftest import FMU_DIR, REPO, require_fmus
 
-_missing = [n for n in ("Robot2R", "VSC", "PID") if not (FMU_DIR / f"{n}.fmu").is_file()]
-if _missing:
-    _reason = (
-        f"FMU(s) {', '.join(_missing)} missing in {FMU_DIR}: build them with "
-        "`cargo run --release -p fmu-build`"
-    )
-    if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
-        pytest.fail(_reason, pytrace=False)
-    pytest.skip(_reason, allow_module_level=True)
+require_fmus()
 
 import cloudpickle  # noqa: E402
 from distributed import Client, LocalCluster  # noqa: E402
@@ -63,16 +54,6 @@ log = {{ from = 2.0, to = 200.0, count = 3 }}
 """
 POINTS = 6
 OUTPUTS = ("sweep.csv", "heatmap.svg", "heatmap-df.svg")
-
-
-@pytest.fixture(scope="module")
-def jointdf() -> Path:
-    exe = TARGET / "release" / "jointdf"
-    if not exe.is_file():
-        subprocess.run(
-            ["cargo", "build", "--release", "-p", "jointdf", "--bin", "jointdf"], cwd=REPO, check=True
-        )
-    return exe
 
 
 @pytest.fixture(scope="module")
