@@ -23,7 +23,7 @@
 //!   against.
 //!
 //! - `df`: not the closed loop but the DF engine's hot path, for profiling: the backlash
-//!   plant of benches/df_map.rs (decoupled joint 2, L = 4, J_M = 5, h = 0.018, eps = 0.8,
+//!   plant of bench/df_map.rs (decoupled joint 2, L = 4, J_M = 5, h = 0.018, eps = 0.8,
 //!   rel_tol 1e-4), `--grid n`: n x n points of its 64 x 64 grid (default 8), on one
 //!   thread, over torque (`--coord torque`, the forced response to a torque amplitude)
 //!   or amplitude (`--coord amplitude`: each point's torque searched, the steady-state

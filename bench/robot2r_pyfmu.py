@@ -3,7 +3,7 @@
 Built by bench/run.py with
     pythonfmu build -f bench/robot2r_pyfmu.py bench/plant.py -d DIR
 into DIR/Robot2RPy.fmu: a Co-Simulation FMU whose binary is PythonFMU's generic wrapper
-and whose model is this class, run by fmpy (bench/fmpy_loop.py --robot DIR/Robot2RPy.fmu)
+and whose model is this class, run by fmpy (bench/fmpy_master.py bench/race.toml --robot DIR/Robot2RPy.fmu)
 with the Rust VSC FMUs.
 
 It has the Robot2R variables the master uses, with the same names: inputs tau1, tau2;

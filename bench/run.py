@@ -14,14 +14,15 @@ displacement q1_0 = 0.2, q2_0 = -0.3 rad, 10 s at 1 ms, Gauss-Seidel with a zero
 hold on the torque:
 
   jointdf       the harness (Rust) through the FMUs       bench/race.rs --variant harness
-  fmpy          fmpy driving the same three FMUs          bench/fmpy_loop.py
+  fmpy          fmpy driving the same three FMUs          bench/fmpy_master.py
+                                                          bench/race.toml
   scipy         pure Python: numpy + solve_ivp (RK45)     bench/scipy_loop.py
   PythonFMU     the plant as a PythonFMU export, run by   bench/robot2r_pyfmu.py +
-                fmpy with the Rust VSC FMUs               bench/fmpy_loop.py
+                fmpy with the Rust VSC FMUs               bench/fmpy_master.py --robot
 and, for reference (not in the race): jointdf with loop = "resolve", and the physics
 crate without FMI (bench/race.rs --variant physics), the floor of the FMU path.
 
-Then the DF map (benches/df_map.rs, the DF-map bench against scipy, run as it is) and the
+Then the DF map (bench/df_map.rs, the DF-map bench against scipy, run as it is) and the
 whole study (`jointdf study --quick` and `jointdf study`).
 
 usage: python bench/run.py --race BIN --jointdf BIN --df-map BIN --fmu-dir DIR
@@ -124,16 +125,16 @@ def closed_loop(a, out_dir):
     fmu = Path(a.fmu_dir)
     pyfmu, pyfmu_why = build_pythonfmu(out_dir)
     race = [a.race, "--fmu-dir", str(fmu)]
+    fmpy_master = [PY, str(HERE / "fmpy_master.py"), str(HERE / "race.toml"), "--fmu-dir",
+                   str(fmu)]
     variants = [
         Variant("jointdf", "jointdf harness (Rust, FMUs)", race + ["--variant", "harness"]),
-        Variant("fmpy", "fmpy + the same FMUs", [PY, str(HERE / "fmpy_loop.py"), "--robot",
-                str(fmu / "Robot2R.fmu"), "--vsc", str(fmu / "VSC.fmu")]),
+        Variant("fmpy", "fmpy + the same FMUs", fmpy_master),
         Variant("scipy", "Python + scipy solve_ivp RK45", [PY, str(HERE / "scipy_loop.py")]),
     ]
     if pyfmu:
         variants.append(Variant("pythonfmu", "PythonFMU plant + Rust VSC FMUs, fmpy",
-                                [PY, str(HERE / "fmpy_loop.py"), "--robot", str(pyfmu),
-                                 "--vsc", str(fmu / "VSC.fmu")]))
+                                fmpy_master + ["--robot", str(pyfmu)]))
     variants += [
         Variant("resolve", "jointdf, loop = resolve", race + ["--variant", "harness", "--loop",
                 "resolve"], race=False),
@@ -320,7 +321,7 @@ def main():
     print("\n".join(md), flush=True)
 
     if not a.skip_df and a.df_map:
-        print("== DF map: benches/df_map.rs (64 x 64 backlash map, Rust vs scipy)", flush=True)
+        print("== DF map: bench/df_map.rs (64 x 64 backlash map, Rust vs scipy)", flush=True)
         env = dict(os.environ, DF_MAP_PYTHON=PY)
         if a.quick:
             env["DF_MAP_SKIP_POSITION"] = "1"
@@ -333,7 +334,7 @@ def main():
             got = parse_df_map(out)
             got.update({"wall_s": wall, "peak_rss_kB": rss, "output": out})
             results["df_map"] = got
-            dm = ["### DF map: 64 x 64 backlash map at rel_tol 1e-4 (benches/df_map.rs)", "",
+            dm = ["### DF map: 64 x 64 backlash map at rel_tol 1e-4 (bench/df_map.rs)", "",
                   "| | time | |", "| --- | --- | --- |"]
             if "rust_s" in got:
                 dm.append(f"| jointdf, 64 x 64 over torque x frequency, rayon on "

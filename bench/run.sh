@@ -11,7 +11,7 @@
 #    and creates .venv from tests/requirements.txt if it is missing or lacks fmpy,
 #    numpy, scipy or pythonfmu (scripts/test.sh keeps it up to date);
 # 2. builds the FMUs (cargo run --release -p fmu-build), the jointdf CLI, the race
-#    example (bench/race.rs) and the DF-map bench (benches/df_map.rs);
+#    example (bench/race.rs) and the DF-map bench (bench/df_map.rs);
 # 3. runs bench/run.py, which starts every variant as its own child process (one
 #    process tree) and prints the tables (also written to bench/out/results.md).
 # Respects CARGO_TARGET_DIR (the FMUs are then in $CARGO_TARGET_DIR/fmu) and PYTHON.
@@ -52,7 +52,7 @@ py="$venv/bin/python"
 # ------------------------------------------------------------------------ build
 target=${CARGO_TARGET_DIR:-$repo/target}
 case "$target" in /*) ;; *) target="$repo/$target" ;; esac
-echo "==> building the FMUs, the jointdf CLI, bench/race.rs and benches/df_map.rs (release)"
+echo "==> building the FMUs, the jointdf CLI, bench/race.rs and bench/df_map.rs (release)"
 cargo run --quiet --release -p fmu-build >/dev/null || die "the FMU build failed"
 cargo build --quiet --release -p jointdf --bin jointdf --example bench_race \
     || die "cargo build of the jointdf CLI or the bench_race example failed"
@@ -64,7 +64,7 @@ for line in sys.stdin:
         print(m["executable"])') || df_map=""
 df_args=(--df-map "$df_map")
 if [ -z "$df_map" ]; then
-    echo "bench/run.sh: WARNING: benches/df_map.rs did not build: the DF map is left out" >&2
+    echo "bench/run.sh: WARNING: bench/df_map.rs did not build: the DF map is left out" >&2
     df_args=()
 fi
 

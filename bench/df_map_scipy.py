@@ -1,4 +1,4 @@
-"""Plain Python/numpy/scipy backlash describing function: the reference of benches/df_map.rs.
+"""Plain Python/numpy/scipy backlash describing function: the reference of bench/df_map.rs.
 
 The same definition as jointdf-df (MODEL.md sec. 4, crates/jointdf-df/src/forced.rs),
 written independently:

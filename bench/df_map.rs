@@ -1,5 +1,5 @@
 //! Issue 5's benchmark: a 64 x 64 backlash DF map at 1e-4 relative accuracy, against a
-//! plain Python/scipy implementation of the same definition (benches/df_map_scipy.py).
+//! plain Python/scipy implementation of the same definition (bench/df_map_scipy.py).
 //!
 //! `cargo bench -p jointdf --bench df_map` (about 2 minutes on 2 cores). Prints:
 //!
@@ -130,7 +130,7 @@ fn python() -> PathBuf {
 
 fn scipy_race(plant: &PlantDf, tmap: &PlantMap, ts: &[f64], ws: &[f64], rust_s: f64, ng: usize) {
     let py = python();
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("benches/df_map_scipy.py");
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/df_map_scipy.py");
     let has_scipy = Command::new(&py)
         .args(["-c", "import scipy, numpy"])
         .output()

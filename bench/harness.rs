@@ -18,10 +18,10 @@
 //!   (recording the trajectory, its bookkeeping); also harness minus inside-doStep, an
 //!   upper bound that counts the FMUs' own get/set work as overhead too;
 //! - **fmpy**: the same loop in Python driving the same FMUs with fmpy's FMU2Slave
-//!   (benches/harness_fmpy.py, run with .venv/bin/python, else python3), and the ratio,
-//!   in the loop and end to end (unzip, instantiate, run, free, delete the unzipped
-//!   files; both into the directory the harness unzips into, RAM-backed where there is
-//!   one; the harness's runs in batches before and after each fmpy run);
+//!   (bench/fmpy_master.py on this scenario, run with .venv/bin/python, else python3),
+//!   and the ratio, in the loop and end to end (unzip, instantiate, run, free, delete
+//!   the unzipped files; both into the directory the harness unzips into, RAM-backed
+//!   where there is one; the harness's runs in batches before and after each fmpy run);
 //! - **processes**: `jointdf simulate` on the same scenario against the Python script,
 //!   each timed from spawn to exit.
 //!
@@ -172,7 +172,7 @@ fn main() {
     let dir = fmu_dir();
     if !dir.join("Robot2R.fmu").is_file() {
         eprintln!(
-            "benches/harness: no FMUs in {}: build them with cargo run --release -p fmu-build",
+            "bench/harness: no FMUs in {}: build them with cargo run --release -p fmu-build",
             dir.display()
         );
         std::process::exit(2);
@@ -279,12 +279,12 @@ fn main() {
         );
         return;
     };
-    let script = repo().join("benches/harness_fmpy.py");
+    let script = repo().join("bench/fmpy_master.py");
     // fmpy extracts into Python's temporary directory ($TMPDIR): give it the directory
     // the harness unzips into, so that both write and delete on the same file system
     let unzip_root = harness::fmu::unzip_roots().remove(0);
-    // As a user runs them: `jointdf simulate` on the same scenario against the Python
-    // script, each a process timed from spawn to exit (interpreter start included).
+    // As a user runs them: `jointdf simulate` on the same scenario file as the fmpy
+    // master, each a process timed from spawn to exit (interpreter start included).
     let toml = std::env::temp_dir().join(format!("jointdf-bench-{}.toml", std::process::id()));
     let scenario = format!(
         "stop_time = {STOP:?}\nstep = {STEP:?}\nmaster = \"gauss_seidel\"\nloop = \"none\"\n\
@@ -327,8 +327,9 @@ fn main() {
         let out = Command::new(&py)
             .env("TMPDIR", &unzip_root)
             .arg(&script)
+            .arg(&toml)
+            .arg("--fmu-dir")
             .arg(&dir)
-            .args([STOP.to_string(), STEP.to_string()])
             .output()
             .expect("run the fmpy benchmark");
         py_process = py_process.min(spawned.elapsed());
@@ -342,16 +343,17 @@ fn main() {
             );
             std::process::exit(1);
         }
+        // its last line: {"loop_us_per_step": .., "total_s": .., "q_end": [q1, q2], ..}
         let text = String::from_utf8_lossy(&out.stdout);
-        let field = |key: &str| -> f64 {
-            text.split_whitespace()
-                .find_map(|w| w.strip_prefix(key))
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(f64::NAN)
-        };
-        py_loop = py_loop.min(field("loop_us_per_step="));
-        py_total = py_total.min(field("total_s="));
-        (py_q1, py_q2) = (field("q1_end="), field("q2_end="));
+        let report: serde_json::Value = text
+            .lines()
+            .rev()
+            .find_map(|l| serde_json::from_str(l).ok())
+            .unwrap_or_default();
+        let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+        py_loop = py_loop.min(num(&report["loop_us_per_step"]));
+        py_total = py_total.min(num(&report["total_s"]));
+        (py_q1, py_q2) = (num(&report["q_end"][0]), num(&report["q_end"][1]));
     }
     jointdf_batch(&mut end_to_end);
     let _ = std::fs::remove_file(&toml);
