@@ -17,6 +17,7 @@ use std::time::Instant;
 use fmi2_export::{ParamValue, with_parameters};
 use jointdf::classify::{self, Behaviour, Class};
 use jointdf::harness::{self, Fmus, Joint, RunOptions, Scenario, Value};
+use jointdf_df::plant::{link_inertia, motor_inertia};
 use jointdf_df::{Bounds, ControllerDf, PlantDf, Prediction, SolveOptions};
 use jointdf_fmus::{pid::PidFmu, robot2r::Robot2R, vsc::Vsc};
 use jointdf_physics::controllers::{PidParams, VscParams};
@@ -26,6 +27,7 @@ use serde::Serialize;
 
 use crate::Failure;
 
+mod claims;
 mod figures;
 mod report;
 
@@ -481,6 +483,11 @@ fn parameters(case: &Case) -> Result<BTreeMap<String, f64>, String> {
             m.insert(format!("Kc{n}"), j.kc);
             m.insert(format!("Bv{n}"), j.bv);
             m.insert(format!("Fs{n}"), j.fs);
+            // The decoupled inertia the friction DF and claim 2's criterion use.
+            m.insert(
+                "J_decoupled".into(),
+                link_inertia(&p, n - 1) + motor_inertia(&p, n - 1),
+            );
         }
         Plant::Backlash { .. } => {
             m.insert(format!("h{n}"), j.h);

@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 use jointdf::classify::Class;
 use serde::Serialize;
 
+use super::claims::{self as decide, Verdict, median};
 use super::figures::{Figures, GainMap};
 use super::{CaseResult, Controller, Plant, Results};
 
@@ -13,7 +14,7 @@ use super::{CaseResult, Controller, Plant, Results};
 pub struct Claim {
     pub number: usize,
     pub claim: &'static str,
-    /// "confirmed", "refuted", "partly confirmed" or "undecided".
+    /// "confirmed", "partly confirmed", "refuted" or "not decided" (no evidence).
     pub verdict: &'static str,
     pub evidence: String,
     /// Ids of the cases that decide it.
@@ -26,14 +27,6 @@ fn stable_lc(c: &CaseResult) -> bool {
 
 fn sim(c: &CaseResult) -> Class {
     c.simulation.class
-}
-
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    Some(v[v.len() / 2])
 }
 
 fn is_vsc(c: &CaseResult) -> bool {
@@ -58,15 +51,11 @@ fn claim1(cases: &[CaseResult]) -> Claim {
         .collect();
     let no_lc = fr.iter().filter(|c| !stable_lc(c)).count();
     let conv = fr.iter().filter(|c| sim(c) == Class::Converged).count();
-    let verdict = if fr.is_empty() {
-        "undecided"
-    } else if no_lc == fr.len() && conv == fr.len() {
-        "confirmed"
-    } else if no_lc == fr.len() || conv == fr.len() {
-        "partly confirmed"
-    } else {
-        "refuted"
-    };
+    let facts: Vec<(bool, bool)> = fr
+        .iter()
+        .map(|c| (stable_lc(c), sim(c) == Class::Converged))
+        .collect();
+    let verdict = decide::claim1(&facts).as_str();
     let offsets: Vec<String> = fr
         .iter()
         .filter(|c| sim(c) == Class::Converged)
@@ -90,7 +79,7 @@ fn claim1(cases: &[CaseResult]) -> Claim {
 fn claim2(cases: &[CaseResult]) -> Claim {
     let pid: Vec<&CaseResult> = cases.iter().filter(|c| c.group == "friction_pid").collect();
     let mut lines = Vec::new();
-    let mut always = true;
+    let mut intersects = Vec::new();
     for c in &pid {
         let Controller::Pid { kp, ki, kd, .. } = c.controller else {
             continue;
@@ -98,32 +87,53 @@ fn claim2(cases: &[CaseResult]) -> Claim {
         let Plant::Friction { fs } = c.plant else {
             continue;
         };
-        let j = if c.joint == 2 { 9.0 } else { 15.75 };
-        let unstable = ki * j > (kd + 0.5) * kp;
         let any = !c.prediction.is_empty();
-        always &= any;
+        intersects.push(any);
+        // The joint's decoupled inertia and viscous friction, from the case's parameters.
+        let (j, b) = (
+            c.parameters.get("J_decoupled").copied(),
+            c.parameters.get(&format!("Bv{}", c.joint)).copied(),
+        );
+        let linear = match (j, b) {
+            (Some(j), Some(b)) => {
+                if decide::pid_linear_loop_unstable(kp, ki, kd, j, b) {
+                    format!(
+                        "linear loop unstable: Ki J = {} > (Kd + B) Kp = {}",
+                        g(ki * j),
+                        g((kd + b) * kp)
+                    )
+                } else {
+                    format!(
+                        "linear loop stable: Ki J = {} <= (Kd + B) Kp = {}",
+                        g(ki * j),
+                        g((kd + b) * kp)
+                    )
+                }
+            }
+            _ => "linear loop: J or B not recorded".into(),
+        };
         lines.push(format!(
-            "{} (Kp {kp}, Ki {ki}, Kd {kd}, Fs {fs}; linear loop {}): {} intersection(s){}, simulation {}",
+            "{} (Kp {kp}, Ki {ki}, Kd {kd}, Fs {fs}; {linear}): {} intersection(s){}, simulation {}",
             c.id,
-            if unstable { "unstable" } else { "stable" },
             c.prediction.len(),
             if stable_lc(c) { ", a stable one" } else { "" },
             sim(c).as_str()
         ));
     }
+    let verdict = decide::claim2(&intersects);
+    let lead = match verdict {
+        Verdict::Confirmed => "Every tuning intersects",
+        Verdict::Refuted => "Not for every tuning",
+        _ => "No friction + PID case",
+    };
     Claim {
         number: 2,
         claim: "Friction + PID: the curves always intersect (limit cycle).",
-        verdict: if pid.is_empty() {
-            "undecided"
-        } else if always {
-            "confirmed"
-        } else {
-            "refuted"
-        },
+        verdict: verdict.as_str(),
         evidence: format!(
-            "Not for every tuning: {}. For pure Coulomb friction an intersection of the imposed-motion DF exists \
-             exactly when Ki J > (Kd + B) Kp (tested in jointdf-df).",
+            "{lead}: {}. For pure Coulomb friction an intersection of the imposed-motion DF exists \
+             exactly when Ki J > (Kd + B) Kp, J the joint's decoupled inertia and B its viscous \
+             friction (tested in jointdf-df).",
             lines.join("; ")
         ),
         cases: ids(pid),
@@ -153,24 +163,20 @@ fn claim3(cases: &[CaseResult]) -> Claim {
             sims.join("; ")
         ));
     }
+    let facts: Vec<(f64, bool)> = bl
+        .iter()
+        .map(|c| (eps(c), sim(c) == Class::LimitCycle))
+        .collect();
+    let verdict = decide::claim3(&facts).as_str();
     let lc_at = |pred: &dyn Fn(f64) -> bool| {
-        bl.iter()
-            .filter(|c| pred(eps(c)))
-            .any(|c| sim(c) == Class::LimitCycle)
+        let at: Vec<&(f64, bool)> = facts.iter().filter(|(e, _)| pred(*e)).collect();
+        match decide::any_of(&at, |(_, lc)| *lc) {
+            None => "no case".to_owned(),
+            Some(x) => x.to_string(),
+        }
     };
     let high = lc_at(&|e| e >= 0.95);
     let low = lc_at(&|e| e <= 0.2);
-    let verdict = if bl.is_empty() {
-        "undecided"
-    } else if high && !low {
-        "confirmed"
-    } else if !high && low {
-        "refuted"
-    } else if high && low {
-        "partly confirmed"
-    } else {
-        "refuted"
-    };
     Claim {
         number: 3,
         claim: "Backlash + VSC: limit cycle when eps -> 1, disappearing when eps -> 0.",
@@ -212,14 +218,13 @@ fn claim4(cases: &[CaseResult], maps: &[GainMap]) -> Claim {
             })
             .unwrap_or_default()
     };
-    let fom_unstable = fl
-        .iter()
-        .filter(|c| order(c) == 1)
-        .all(|c| sim(c) != Class::Converged);
-    let som_stable = fl
-        .iter()
-        .filter(|c| order(c) == 2)
-        .all(|c| sim(c) == Class::Converged);
+    let converged = |ord: i32| -> Vec<bool> {
+        fl.iter()
+            .filter(|c| order(c) == ord)
+            .map(|c| sim(c) == Class::Converged)
+            .collect()
+    };
+    let verdict = decide::claim4(&converged(1), &converged(2)).as_str();
     let map_text: Vec<String> = maps
         .iter()
         .map(|m| {
@@ -243,15 +248,7 @@ fn claim4(cases: &[CaseResult], maps: &[GainMap]) -> Claim {
     Claim {
         number: 4,
         claim: "Flexibility: FOM-VSC unstable, SOM-VSC stable with a similar dominant pole.",
-        verdict: if fl.is_empty() {
-            "undecided"
-        } else if fom_unstable && som_stable {
-            "confirmed"
-        } else if fom_unstable || som_stable {
-            "partly confirmed"
-        } else {
-            "refuted"
-        },
+        verdict,
         evidence: format!(
             "At the Fig. 5 gains: {}; {}. Over the gains: {}.",
             describe(1),
@@ -279,12 +276,16 @@ fn claim5(cases: &[CaseResult]) -> Claim {
             .filter_map(|c| c.agreement.amplitude_error.map(f64::abs))
             .collect(),
     );
-    let verdict = match (fe, ae) {
-        (Some(f), Some(a)) if f <= 0.1 && a > f => "confirmed",
-        (Some(f), Some(_)) if f <= 0.1 => "partly confirmed",
-        (Some(_), Some(_)) => "refuted",
-        _ => "undecided",
-    };
+    let facts: Vec<(f64, f64)> = matched
+        .iter()
+        .filter_map(|c| {
+            Some((
+                c.agreement.frequency_error?.abs(),
+                c.agreement.amplitude_error?.abs(),
+            ))
+        })
+        .collect();
+    let verdict = decide::claim5(&facts).as_str();
     Claim {
         number: 5,
         claim: "DF frequency predictions agree well with simulation, amplitudes less so.",

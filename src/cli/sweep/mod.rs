@@ -557,7 +557,7 @@ linear = { from = 1e4, to = 3e4, count = 2 }
         let bad = SWEEP.replace("robot.Km2", "robot.Km3");
         let s = Sweep::from_toml(&bad, Path::new("x.toml")).unwrap();
         let m = s.point(0).err().unwrap();
-        assert!(m.contains("Robot2R has no parameter Km3"), "{m}");
+        assert!(m.contains("Robot2R: Km3 = 10000: no such parameter"), "{m}");
         assert!(m.contains("Km2"), "{m}");
         let bad = SWEEP.replace("key = \"robot.Km2\"", "key = \"robt.Km2\"");
         let m = Sweep::from_toml(&bad, Path::new("x.toml")).unwrap_err();

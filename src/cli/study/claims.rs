@@ -1,0 +1,210 @@
+//! The decisions on the paper's claims (MODEL.md sec. 5), as pure functions of the
+//! evidence: each takes the facts of the cases that bear on its claim (what was predicted,
+//! what was simulated, the cases' own parameters) and returns a [`Verdict`]. No evidence
+//! is [`Verdict::NotDecided`], never "confirmed": a claim decided over an empty set of
+//! cases, or over a subset that one part of the claim needs and that is empty, is not
+//! decided. The report (report.rs) turns the verdicts into text; the tests below decide
+//! constructed case sets, the empty and one-sided ones included.
+
+use serde::Serialize;
+
+/// The verdict on a claim.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    Confirmed,
+    PartlyConfirmed,
+    Refuted,
+    NotDecided,
+}
+
+impl Verdict {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Confirmed => "confirmed",
+            Verdict::PartlyConfirmed => "partly confirmed",
+            Verdict::Refuted => "refuted",
+            Verdict::NotDecided => "not decided",
+        }
+    }
+}
+
+/// A claim of two parts, each `None` when no case bears on it: both hold: confirmed; one
+/// holds and the other fails: partly confirmed; both fail: refuted; a part without
+/// evidence: not decided (even if the other part holds).
+pub fn two_parts(a: Option<bool>, b: Option<bool>) -> Verdict {
+    match (a, b) {
+        (Some(true), Some(true)) => Verdict::Confirmed,
+        (Some(true), Some(false)) | (Some(false), Some(true)) => Verdict::PartlyConfirmed,
+        (Some(false), Some(false)) => Verdict::Refuted,
+        _ => Verdict::NotDecided,
+    }
+}
+
+/// Whether `pred` holds for every item, `None` for no items (no evidence either way).
+pub fn all_of<T>(items: &[T], pred: impl Fn(&T) -> bool) -> Option<bool> {
+    if items.is_empty() {
+        None
+    } else {
+        Some(items.iter().all(pred))
+    }
+}
+
+/// Whether `pred` holds for some item, `None` for no items.
+pub fn any_of<T>(items: &[T], pred: impl Fn(&T) -> bool) -> Option<bool> {
+    if items.is_empty() {
+        None
+    } else {
+        Some(items.iter().any(pred))
+    }
+}
+
+/// Claim 1, friction + VSC: no stable limit cycle predicted, and the simulation comes to
+/// rest. One fact per case: (stable limit cycle predicted, simulation converged).
+pub fn claim1(cases: &[(bool, bool)]) -> Verdict {
+    two_parts(
+        all_of(cases, |&(lc, _)| !lc),
+        all_of(cases, |&(_, converged)| converged),
+    )
+}
+
+/// Claim 2's linear criterion for the PID on a pure-Coulomb joint of inertia `j` and
+/// viscous friction `b`: the imposed-motion DF intersects exactly when
+/// `Ki J > (Kd + B) Kp` (tested against the DF in jointdf-df).
+pub fn pid_linear_loop_unstable(kp: f64, ki: f64, kd: f64, j: f64, b: f64) -> bool {
+    ki * j > (kd + b) * kp
+}
+
+/// Claim 2, friction + PID: the curves always intersect. One fact per case: whether a
+/// limit cycle (an intersection) was predicted.
+pub fn claim2(intersects: &[bool]) -> Verdict {
+    match all_of(intersects, |&x| x) {
+        Some(true) => Verdict::Confirmed,
+        Some(false) => Verdict::Refuted,
+        None => Verdict::NotDecided,
+    }
+}
+
+/// Claim 3, backlash + VSC: a limit cycle as eps -> 1, none as eps -> 0. One fact per
+/// case: (eps, simulated limit cycle). "eps -> 1" is eps >= 0.95, "eps -> 0" is
+/// eps <= 0.2; each end needs cases of its own.
+pub fn claim3(cases: &[(f64, bool)]) -> Verdict {
+    let high: Vec<&(f64, bool)> = cases.iter().filter(|(e, _)| *e >= 0.95).collect();
+    let low: Vec<&(f64, bool)> = cases.iter().filter(|(e, _)| *e <= 0.2).collect();
+    two_parts(any_of(&high, |(_, lc)| *lc), all_of(&low, |(_, lc)| !*lc))
+}
+
+/// Claim 4, flexible joint at the Fig. 5 gains: the FOM-VSC loop does not settle, the
+/// SOM-VSC loop does. Facts: whether each FOM case converged, whether each SOM case did.
+pub fn claim4(fom_converged: &[bool], som_converged: &[bool]) -> Verdict {
+    two_parts(
+        all_of(fom_converged, |&c| !c),
+        all_of(som_converged, |&c| c),
+    )
+}
+
+/// Claim 5: the DF's frequencies agree well (median |error| <= 10 %), its amplitudes
+/// less so (a larger median error), over the simulated limit cycles matched by a stable
+/// prediction. Facts: (|frequency error|, |amplitude error|) per matched case.
+pub fn claim5(errors: &[(f64, f64)]) -> Verdict {
+    let (Some(f), Some(a)) = (
+        median(errors.iter().map(|e| e.0).collect()),
+        median(errors.iter().map(|e| e.1).collect()),
+    ) else {
+        return Verdict::NotDecided;
+    };
+    two_parts(Some(f <= 0.1), Some(a > f))
+}
+
+/// The median (the upper one of an even count), `None` for no values.
+pub fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[v.len() / 2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use Verdict::*;
+
+    #[test]
+    fn no_evidence_is_not_decided() {
+        assert_eq!(claim1(&[]), NotDecided);
+        assert_eq!(claim2(&[]), NotDecided);
+        assert_eq!(claim3(&[]), NotDecided);
+        assert_eq!(claim4(&[], &[]), NotDecided);
+        assert_eq!(claim5(&[]), NotDecided);
+        assert_eq!(all_of::<bool>(&[], |_| false), None);
+        assert_eq!(any_of::<bool>(&[], |_| true), None);
+    }
+
+    #[test]
+    fn one_sided_evidence_is_not_decided() {
+        // Claim 3 with cases at one end of eps only.
+        assert_eq!(claim3(&[(1.0, true), (0.95, true)]), NotDecided);
+        assert_eq!(claim3(&[(0.0, false), (0.2, false)]), NotDecided);
+        // Cases in the middle only bear on neither end.
+        assert_eq!(claim3(&[(0.5, true), (0.8, false)]), NotDecided);
+        // Claim 4 with the FOM or the SOM missing.
+        assert_eq!(claim4(&[false], &[]), NotDecided);
+        assert_eq!(claim4(&[], &[true]), NotDecided);
+    }
+
+    #[test]
+    fn claim1_decides_from_both_parts() {
+        assert_eq!(claim1(&[(false, true), (false, true)]), Confirmed);
+        assert_eq!(claim1(&[(false, true), (true, true)]), PartlyConfirmed);
+        assert_eq!(claim1(&[(false, false), (false, true)]), PartlyConfirmed);
+        assert_eq!(claim1(&[(true, false)]), Refuted);
+    }
+
+    #[test]
+    fn claim2_needs_every_tuning_to_intersect() {
+        assert_eq!(claim2(&[true, true]), Confirmed);
+        assert_eq!(claim2(&[true, false]), Refuted);
+        // The criterion: J = 9 (joint 2 decoupled, MODEL.md), B = 0.5.
+        assert!(pid_linear_loop_unstable(1.0, 10.0, 1.0, 9.0, 0.5));
+        assert!(!pid_linear_loop_unstable(50.0, 10.0, 20.0, 9.0, 0.5));
+        // On the boundary Ki J = (Kd + B) Kp it is not unstable.
+        assert!(!pid_linear_loop_unstable(2.0, 1.0, 8.5, 9.0, 0.5));
+    }
+
+    #[test]
+    fn claim3_decides_from_both_ends() {
+        assert_eq!(claim3(&[(0.0, false), (1.0, true)]), Confirmed);
+        assert_eq!(claim3(&[(0.0, true), (1.0, true)]), PartlyConfirmed);
+        assert_eq!(claim3(&[(0.0, false), (1.0, false)]), PartlyConfirmed);
+        assert_eq!(claim3(&[(0.0, true), (0.95, false), (1.0, false)]), Refuted);
+        // One limit cycle near eps = 1 is enough; every case near 0 must be without.
+        assert_eq!(
+            claim3(&[(0.0, false), (0.2, false), (0.95, false), (1.0, true)]),
+            Confirmed
+        );
+        assert_eq!(
+            claim3(&[(0.0, false), (0.2, true), (1.0, true)]),
+            PartlyConfirmed
+        );
+    }
+
+    #[test]
+    fn claim4_decides_from_fom_and_som() {
+        assert_eq!(claim4(&[false], &[true]), Confirmed);
+        assert_eq!(claim4(&[true], &[false]), Refuted);
+        assert_eq!(claim4(&[false], &[false]), PartlyConfirmed);
+        assert_eq!(claim4(&[true], &[true]), PartlyConfirmed);
+    }
+
+    #[test]
+    fn claim5_compares_the_medians() {
+        assert_eq!(claim5(&[(0.02, 0.3), (0.05, 0.2), (0.01, 0.4)]), Confirmed);
+        // frequencies good, amplitudes as good: only the first part holds
+        assert_eq!(claim5(&[(0.05, 0.01)]), PartlyConfirmed);
+        assert_eq!(claim5(&[(0.3, 0.5)]), PartlyConfirmed);
+        assert_eq!(claim5(&[(0.3, 0.1)]), Refuted);
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(vec![]), None);
+    }
+}
