@@ -175,7 +175,7 @@ fn errors_name_the_problem() {
     assert_eq!(o.status.code(), Some(2));
     let m = stderr(&o);
     assert!(
-        m.contains("VSC: omega: no such parameter") && m.contains("omega_n"),
+        m.contains("VSC: omega = 2: no such parameter") && m.contains("omega_n"),
         "{m}"
     );
     assert!(!dir.join("bad/sweep.jsonl").exists());

@@ -195,7 +195,7 @@ def test_errors_are_one_line_with_the_binarys_message(jointdf, tmp_path):
         timeout=60,
     )
     assert r.returncode == 2
-    assert "VSC has no parameter omegaa" in r.stderr and "omega_n" in r.stderr, r.stderr
+    assert "VSC: omegaa = 2: no such parameter" in r.stderr and "omega_n" in r.stderr, r.stderr
 
 
 def test_task_code_travels_by_value():
