@@ -1,0 +1,75 @@
+//! Exact periodic orbits by shooting, the "truth side" of the describing-function
+//! comparison. Pure Rust, no I/O, deterministic.
+//!
+//! # Method
+//!
+//! A flow is data ([`Flow`]): a state dimension and `advance(x, t0, T)`, which may hold
+//! discontinuities inside (impacts, mode changes, a torque held over sampling steps).
+//! [`shoot`] solves, by damped Newton (backtracking on the residual's max norm, a step
+//! cap in scaled units) with a Jacobian of central finite differences (step
+//! `fd_rel (|u_j| + scale_j)` per component), one of the [`Problem`]s:
+//!
+//! * [`Problem::Period`]: `Phi_T(x) - x = 0` for a given `T` (forced or sampled systems:
+//!   the sampled loop's `N`-step map);
+//! * [`Problem::Autonomous`]: `(Phi_T(x) - x, g(x)) = 0` in `(x, T)`, `g` a hyperplane
+//!   phase condition;
+//! * [`Problem::Return`]: the Poincaré return map on a hyperplane section, restricted to
+//!   the section (`n - 1` orthonormal coordinates); crossings probed at a fixed interval
+//!   and located by the Illinois method on the advance time.
+//!
+//! At a converged orbit the monodromy matrix is the central-difference derivative of the
+//! period map (`n x n`) or of the return map (`(n-1) x (n-1)`); its eigenvalues are the
+//! Floquet multipliers ([`floquet`]). For an autonomous flow's period map the trivial
+//! multiplier 1 belongs to the flow direction `f(x0)` (itself a central difference of
+//! `Phi` in `T`): the matrix is written in an orthonormal basis starting with `f/|f|`,
+//! the trivial multiplier is the `(0,0)` entry and the nontrivial ones the eigenvalues of
+//! the trailing block; `|M f - f|/|f|` is reported. A return map has no trivial
+//! multiplier. Stable: every nontrivial `|mu| < 1`. [`fourier::fundamental`] gives the
+//! mean and the amplitude of the fundamental of one component over the orbit (the DF's
+//! `a`).
+//!
+//! The arm ([`arm`]): [`arm::RobotFlow`] (the physics crate's Robot under constant
+//! torques, its own impacts), [`arm::SampledLoop`] (the co-simulated loop: torques held
+//! over `h`, the SOM's `ddq` loop solved at each communication point as the harness
+//! does), [`arm::ContinuousJoint`] (the controller inside the integration, one decoupled
+//! joint, the SOM loop solved exactly).
+//!
+//! # What the tests prove (tests/)
+//!
+//! * `linear.rs`: on the forced damped oscillator the period-map orbit is the closed-form
+//!   steady state and the multipliers (and the whole matrix) equal `exp(A T)` in closed
+//!   form: the Newton, the finite differences and the eigenvalues are right.
+//! * `vdp.rs`: van der Pol, `mu = 1`: the period 6.6633, the trivial multiplier 1
+//!   identified, the other equal to Liouville's `exp(int mu (1 - x^2) dt)` computed by
+//!   quadrature along the orbit; the return map gives the same period and multiplier.
+//! * `backlash.rs`: the free elastic backlash joint of the physics crate (zero torque,
+//!   `eps = 1`, decoupled): the return map through the Robot's own impact events gives
+//!   the period `2 h / |v_rel|` and neutral multipliers (a conservative family).
+//! * `loops.rs`: the continuous joint against the Robot under constant torque; the
+//!   sampled and the continuous loops of the flexible joint with the SOM-VSC, seeded from
+//!   a simulation's last state, converge to orbits whose periods agree with the
+//!   simulation's.
+//!
+//! # Limits (the [`Stop`] reason says which)
+//!
+//! * A sampled loop's cycle is a fixed point of the `N`-step map only if it locks to a
+//!   whole number of steps; otherwise it is an invariant circle and Newton ends in
+//!   `MaxIterations` or `Stalled`.
+//! * Zeno sequences (accumulating impacts) and sticking make the map non-smooth at the
+//!   finite-difference scale: `Stalled` or `Singular`.
+//! * Chaos or a drifting motion (free rigid joint, a family of orbits): `MaxIterations`,
+//!   `Diverged`, `Singular` or `NoCrossing`.
+//! * Accuracy is that of the integrator and of the finite differences (tolerances are the
+//!   flow's business).
+#![forbid(unsafe_code)]
+
+pub mod arm;
+pub mod floquet;
+pub mod fourier;
+pub mod ode_flow;
+pub mod shoot;
+
+pub use floquet::Multipliers;
+pub use fourier::{Fundamental, fundamental};
+pub use ode_flow::OdeFlow;
+pub use shoot::{Flow, FlowError, Orbit, Problem, Section, Settings, Stop, next_crossing, shoot};
