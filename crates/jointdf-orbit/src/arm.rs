@@ -7,7 +7,9 @@
 //! `q'` with the motor aligned). Its serde form is the FMU state's (fmi2SetFMUstate
 //! restores it), so a state is set by writing `hy.x` and the modes into a
 //! `serde_json::Value` of a freshly built arm (fresh solver memory, time `t0`) and
-//! deserializing it, then [`Robot::validate`]. The orbit state holds the free
+//! deserializing it, then [`Robot::validate`]. A backlash joint at a side of its play is
+//! in free play if it has a relative velocity (right after an impact, or right before one,
+//! which the arm then handles at once), else in contact. The orbit state holds the free
 //! coordinates only, per joint `q_j, q_j'` and, for a separate motor (backlash,
 //! flexible), `qm_j - q_j, qm_j'`.
 
@@ -64,7 +66,11 @@ impl ArmState {
                 k += 4;
                 if jp.model == JointModel::Flexible {
                     "Flexible"
-                } else if x[k - 2].abs() < 0.5 * jp.h {
+                } else if x[k - 2].abs() < 0.5 * jp.h || x[k - 1] != x[k - 3] {
+                    // inside the play, or at a side with a relative velocity (right
+                    // after an impact, or right before one, which the arm then locates
+                    // at once): free play
+                    full[4 + j] = x[k - 2].clamp(-0.5 * jp.h, 0.5 * jp.h);
                     "Free"
                 } else if x[k - 2] > 0.0 {
                     full[4 + j] = 0.5 * jp.h;
