@@ -13,6 +13,9 @@
 //! coordinates only, per joint `q_j, q_j'` and, for a separate motor (backlash,
 //! flexible), `qm_j - q_j, qm_j'`.
 
+// Joint loops index the per-joint arrays (controllers, PID states) together.
+#![allow(clippy::needless_range_loop)]
+
 use crate::shoot::{Flow, FlowError};
 use jointdf_physics::controllers::{ErrorSignals, Pid, PidParams, SurfaceOrder, VscParams, sat};
 use jointdf_physics::ode::{Direction, MAX_EVENTS, OdeSystem};

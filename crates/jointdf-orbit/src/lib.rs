@@ -45,10 +45,14 @@
 //! * `backlash.rs`: the free elastic backlash joint of the physics crate (zero torque,
 //!   `eps = 1`, decoupled): the return map through the Robot's own impact events gives
 //!   the period `2 h / |v_rel|` and neutral multipliers (a conservative family).
-//! * `loops.rs`: the continuous joint against the Robot under constant torque; the
-//!   sampled and the continuous loops of the flexible joint with the SOM-VSC, seeded from
-//!   a simulation's last state, converge to orbits whose periods agree with the
-//!   simulation's.
+//! * `loops.rs`: the continuous joint against the Robot under constant torque (flexible
+//!   joint 2 and rigid joint 1); the continuous loop of the flexible joint with the
+//!   SOM-VSC (study case, decoupled, q2(0) = 0.3), seeded from a 20 s simulation's last
+//!   state, converges (return map on q = 0) to a stable orbit whose period (0.05829 s)
+//!   agrees with the simulation's to 1e-3; the sampled loop (h = 1 ms) simulated 10 s
+//!   oscillates with a period of 59.7 steps, not a whole number: its 60-step map has no
+//!   fixed point near and the Newton iteration stops with `Stalled` (tested as such:
+//!   the sampled orbit is the open item).
 //!
 //! # Limits (the [`Stop`] reason says which)
 //!

@@ -10,8 +10,10 @@ use jointdf_physics::{JointModel, Robot, RobotParams};
 
 #[test]
 fn free_elastic_backlash_period_is_2h_over_vrel() {
-    let mut p = RobotParams::default();
-    p.decoupled = true;
+    let mut p = RobotParams {
+        decoupled: true,
+        ..RobotParams::default()
+    };
     p.joints[1].model = JointModel::Backlash;
     p.joints[1].eps = 1.0;
     p.solver.rtol = 1e-11;

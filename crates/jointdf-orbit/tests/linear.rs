@@ -2,6 +2,8 @@
 //! point is the closed-form steady state and its multipliers the eigenvalues of
 //! `exp(A T)` (2x2 closed form).
 
+#![allow(clippy::needless_range_loop)]
+
 use jointdf_orbit::{OdeFlow, Problem, Settings, Stop, fundamental, shoot};
 use jointdf_physics::ode::OdeSystem;
 use std::f64::consts::PI;
