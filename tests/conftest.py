@@ -9,8 +9,15 @@
 - the `jointdf` fixture: target/release/jointdf (built by `cargo test --release`, which
   scripts/test.sh runs first; built here if missing).
 
+- one BLAS thread (OPENBLAS_NUM_THREADS, OMP_NUM_THREADS, unless set): the misuse tests
+  fork, and a fork of a process with idle BLAS worker threads is safe, but nothing here
+  needs them. Set here, before any test module imports numpy.
+
 Test modules import the helpers with `from conftest import ...` (pytest puts tests/ on
-sys.path, and the module imported is the one pytest loaded as conftest).
+sys.path, and the module imported is the one pytest loaded as conftest). The helpers of
+the FMU tests are plain modules beside it: fmus_common.py (the logger, the instance
+wrapper, the forked-child runner; test_fmus_*.py) and robot2r_common.py (the model and
+the access to Robot2R.fmu; test_robot2r_*.py).
 """
 
 from __future__ import annotations
@@ -20,6 +27,9 @@ import subprocess
 from pathlib import Path
 
 import pytest
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 REPO = Path(__file__).resolve().parents[1]
 FMU_NAMES = ("Robot2R", "VSC", "PID")
