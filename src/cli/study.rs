@@ -29,6 +29,8 @@ use crate::Failure;
 
 mod claims;
 mod figures;
+#[allow(dead_code)]
+mod orbits;
 mod report;
 
 #[derive(clap::Args)]
