@@ -10,6 +10,8 @@
 #   have_python     $PYTHON (default python3) is at least Python 3.11
 #   have_venv       $PYTHON creates a venv that has pip (venv + ensurepip + its wheels)
 #   have_valgrind   valgrind runs a program under memcheck
+#   have_libtbb     the dynamic loader loads libtbb.so.12 (oneTBB), which the ecos
+#                   binaries of the ecospy wheel need (tests/test_ssp_tools.py)
 #
 # `need NAME [WHO]` runs have_NAME and stops at once with one line saying what to
 # install (prefixed by $script, the caller's name); `apt_packages NAME` prints the Debian
@@ -203,6 +205,14 @@ have_valgrind() {
     valgrind -q --error-exitcode=1 true >/dev/null 2>&1
 }
 
+# ------------------------------------------------------------------------ libtbb
+# ecospy's libecosc.so and its `ecos` CLI are linked against libtbb.so.12 (no RUNPATH):
+# what they load is what dlopen finds by that name. $PYTHON's ctypes asks the loader.
+have_libtbb() {
+    python=${PYTHON:-python3}
+    "$python" -c 'import ctypes; ctypes.CDLL("libtbb.so.12")' >/dev/null 2>&1
+}
+
 # ------------------------------------------------------------------- messages
 apt_packages() { # NAME: the Debian packages that provide it
     case $1 in
@@ -211,6 +221,7 @@ apt_packages() { # NAME: the Debian packages that provide it
         python) echo "python3 python3-venv" ;;
         venv) echo "python3-venv" ;;
         valgrind) echo "valgrind" ;;
+        libtbb) echo "libtbb12" ;;
         *) return 1 ;;
     esac
 }
@@ -224,6 +235,7 @@ need() { # need NAME [WHO]: have_NAME, or stop with one line saying what to inst
         libclang) die "no usable libclang (bindgen of the fmi crate needs libclang.so and its headers; libclang-cpp does not do${libclang_problem:+; $libclang_problem}): apt-get install -y libclang-dev" ;;
         python) die "$py is missing or older than 3.11 (${2:-jointdf needs} Python >= 3.11): apt-get install -y python3 python3-venv" ;;
         venv) die "$py cannot create a venv with pip: apt-get install -y python3-venv" ;;
+        libtbb) die "libtbb.so.12 not found (${2:-ecos, an SSP tool of the tests, needs it}): apt-get install -y libtbb12" ;;
         valgrind) die "valgrind not found or not working (${2:-CI runs the C importer under memcheck}): apt-get install -y valgrind" ;;
     esac
     die "unknown prerequisite $1"

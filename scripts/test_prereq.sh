@@ -182,6 +182,11 @@ printf '#!/bin/sh\n[ "$1" = -c ] && exit 0\nexit 1\n' >"$work/fakebin/python3"
 chmod +x "$work/fakebin/python3"
 check "a python3 whose venv fails: missing venv" missing \
     "$(PYTHON="$work/fakebin/python3" fake have_venv)"
+printf '#!/bin/sh\nexit 1\n' >"$work/fakebin/python-noload"
+chmod +x "$work/fakebin/python-noload"
+check "a python whose loader finds no libtbb.so.12: missing libtbb" missing \
+    "$(PYTHON="$work/fakebin/python-noload" fake have_libtbb)"
+check "apt_packages libtbb" libtbb12 "$(apt_packages libtbb)"
 if have_cc; then r=found; else r=missing; fi
 check "this machine's cc links a C program" found "$r"
 

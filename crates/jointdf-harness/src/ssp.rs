@@ -8,9 +8,24 @@
 //! Each component carries a `ParameterBinding` with inline `ParameterValues`: the
 //! scenario's parameters and, as start values of the controller inputs, the constant
 //! references `q_ref` (and `dq_ref = ddq_ref = 0`), named by FMU variable as SSP 1.0
-//! allows for FMU components. `DefaultExperiment` gives start and stop time; an
-//! annotation of type `org.jointdf.master` gives the communication step, the master and
-//! the loop mode of the scenario.
+//! allows for FMU components. The three parameter sets have one name,
+//! [`PARAMETER_SET`] (`scenario`): a tool that applies a set by name (ecos:
+//! `--parameterSet scenario`) applies all of them, every component's values at once; a
+//! tool that applies every binding (libcosim, OMSimulator) needs no name.
+//!
+//! The master and its step, which SSP 1.0 has no field for, are given in each tool's
+//! own annotation, all with the scenario's communication step:
+//! - the system's `org.openmodelica` annotation (`oms:SimulationInformation` with
+//!   `oms:FixedStepMaster stepSize`), without which OMSimulator refuses to load the system;
+//! - the DefaultExperiment's `com.opensimulationplatform` annotation
+//!   (`osp:Algorithm/osp:FixedStepAlgorithm baseStepSize`), libcosim's fixed-step master;
+//! - the document's `org.jointdf.master` annotation: step, master and loop mode of the
+//!   scenario (what the harness would run).
+//!
+//! Every namespace is declared on the root element: libcosim's parser reads an
+//! `xmlns:` attribute inside an annotation as one more child element (and fails with
+//! "Unknown algorithm: <xmlattr>"). DefaultExperiment gives start and stop time; ecos
+//! takes the step on its command line (`--stepSize`).
 //!
 //! What SSP cannot carry, and what was decided:
 //! - **References**: SSP 1.0 has no signal sources, so only constant references are
@@ -39,6 +54,17 @@ use std::path::Path;
 
 use super::setup::check_parameters;
 use super::{ControllerKind, Error, Fmus, Master, Scenario, Value};
+
+/// The name of every component's parameter set (ecos applies a set only when named).
+pub const PARAMETER_SET: &str = "scenario";
+
+/// The namespace of OMSimulator's annotations (prefix `oms`).
+const OMS_NS: &str =
+    "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd";
+/// The namespace of the Open Simulation Platform's SSP annotations (libcosim).
+const OSP_NS: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
+/// jointdf's own annotation namespace.
+const JOINTDF_NS: &str = "https://jointdf.invalid/ssp";
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -194,17 +220,34 @@ pub fn system_structure(fmus: &Fmus, sc: &Scenario) -> Result<String, Error> {
         );
     Ok(format!(
         r#"<?xml version="1.0" encoding="UTF-8"?>
-<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="{name}" generationTool="jointdf {version}"{description}>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" xmlns:oms="{OMS_NS}" xmlns:osp="{OSP_NS}" xmlns:jointdf="{JOINTDF_NS}" version="1.0" name="{name}" generationTool="jointdf {version}"{description}>
   <ssd:System name="ClosedLoop">
     <ssd:Elements>
 {elements}    </ssd:Elements>
     <ssd:Connections>
 {connections}    </ssd:Connections>
+    <ssd:Annotations>
+      <ssc:Annotation type="org.openmodelica">
+        <oms:Annotations>
+          <oms:SimulationInformation>
+            <oms:FixedStepMaster description="oms-ma" stepSize="{h:e}" absoluteTolerance="1e-4" relativeTolerance="1e-4"/>
+          </oms:SimulationInformation>
+        </oms:Annotations>
+      </ssc:Annotation>
+    </ssd:Annotations>
   </ssd:System>
-  <ssd:DefaultExperiment startTime="{t0:e}" stopTime="{t1:e}"/>
+  <ssd:DefaultExperiment startTime="{t0:e}" stopTime="{t1:e}">
+    <ssd:Annotations>
+      <ssc:Annotation type="com.opensimulationplatform">
+        <osp:Algorithm>
+          <osp:FixedStepAlgorithm baseStepSize="{h:e}"/>
+        </osp:Algorithm>
+      </ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:DefaultExperiment>
   <ssd:Annotations>
     <ssc:Annotation type="org.jointdf.master">
-      <jointdf:Master xmlns:jointdf="https://jointdf.invalid/ssp" step="{h:e}" algorithm="{master}" loop="{lp}" connectionOrder="as listed, propagated before every component steps"/>
+      <jointdf:Master step="{h:e}" algorithm="{master}" loop="{lp}" connectionOrder="as listed, propagated before every component steps"/>
     </ssc:Annotation>
   </ssd:Annotations>
 </ssd:SystemStructureDescription>
@@ -231,7 +274,7 @@ fn component(name: &str, model: &str, connectors: &str, params: &str) -> String 
             "        <ssd:ParameterBindings>
           <ssd:ParameterBinding>
             <ssd:ParameterValues>
-              <ssv:ParameterSet version=\"1.0\" name=\"{name}\">
+              <ssv:ParameterSet version=\"1.0\" name=\"{PARAMETER_SET}\">
                 <ssv:Parameters>
 {params}                </ssv:Parameters>
               </ssv:ParameterSet>
