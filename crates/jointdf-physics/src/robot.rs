@@ -80,7 +80,7 @@ mod params;
 mod testutil;
 
 pub use arm::{AdvanceError, Robot};
-pub use impact::ACCUMULATION_TIME;
+pub use impact::{ACCUMULATION_TIME, IMPACT_SPEED};
 pub use modes::{JointEvent, JointEventKind, JointMode};
 pub use outputs::{Outputs, OutputsCache, PreparedOutputs};
 pub use params::{JointModel, JointParams, ParamError, RobotParams, SolverParams};

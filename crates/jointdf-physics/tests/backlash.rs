@@ -349,3 +349,71 @@ fn both_joints_in_contact_on_the_coupled_arm_obey_the_work_balance() {
     assert!(work > 1.0);
     assert!((de - work).abs() < 1e-8 * work, "{de} vs {work}");
 }
+
+/// Impacts of joint 2 and its contact mode after `n` 1 ms calls of `tau(k)`.
+fn count_impacts(robot: &mut Robot, from: usize, to: usize, tau: impl Fn(usize) -> f64) -> i32 {
+    for k in from + 1..=to {
+        robot.advance(k as f64 * 1e-3, [0.0, tau(k)]).unwrap();
+        // The harness reads the outputs at every communication point.
+        let _ = robot.outputs([0.0, tau(k)]);
+    }
+    robot.outputs([0.0, tau(to)]).impacts[1]
+}
+
+#[test]
+fn a_resting_contact_is_not_counted_as_impacts() {
+    for eps in [0.0, 0.5, 0.8] {
+        // Pushed against one side under a constant torque: the impacts accumulate into
+        // contact within the first second, then the pair moves as one body and the count
+        // stays.
+        let mut robot = Robot::new(backlash_arm(true, eps, 0.018)).unwrap();
+        let n1 = count_impacts(&mut robot, 0, 3000, |_| 2.0);
+        assert_eq!(robot.modes()[1], JointMode::ContactPos, "eps = {eps}");
+        let n2 = count_impacts(&mut robot, 3000, 6000, |_| 2.0);
+        println!("eps = {eps}: {n1} impacts into contact, {n2} after 3 s more in contact");
+        assert!(n1 >= 1, "eps = {eps}");
+        assert_eq!(n2, n1, "eps = {eps}: a resting contact counted as impacts");
+        // At rest against the side with a torque that chatters in sign at rounding level
+        // from step to step (a regulated joint at rest): the sides touch and part with
+        // relative velocities of ~1e-16 rad/s, no velocity jump: no impact either.
+        let n3 = count_impacts(&mut robot, 6000, 9000, |k| {
+            if k % 2 == 0 { 1e-14 } else { -1e-14 }
+        });
+        println!(
+            "eps = {eps}: {} more impacts under a chattering rest torque",
+            n3 - n2
+        );
+        assert_eq!(n3, n2, "eps = {eps}: contact re-entries counted as impacts");
+    }
+}
+
+#[test]
+fn an_elastic_free_rattle_counts_every_impact() {
+    // A torque pulse shorter than the time to the wall gives the motor a relative
+    // velocity v inside the play; then, free of torque and with eps = 1, the relative
+    // motion bounces between the sides at |v|: the first impact after
+    // (h/2 - d0)/v, then one every h/v (period 2h/v).
+    let (h, tau, t_pulse) = (0.018, 8.0, 0.05);
+    let mut p = backlash_arm(true, 1.0, h);
+    p.joints[0].model = JointModel::Rigid;
+    let mut robot = Robot::new(p).unwrap();
+    let n_pulse = (t_pulse / 1e-3_f64).round() as usize;
+    count_impacts(&mut robot, 0, n_pulse, |_| tau);
+    let o = robot.outputs([0.0; 2]);
+    assert_eq!(o.impacts[1], 0);
+    let v = o.dqm[1] - o.dq[1];
+    let d0 = o.qm[1] - o.q[1];
+    assert!(v > 0.0 && d0 < h / 2.0);
+    let t1 = t_pulse + (h / 2.0 - d0) / v;
+    let mut done = n_pulse;
+    for t_end in [1.0, 3.0, 10.0] {
+        let n = (t_end / 1e-3_f64).round() as usize;
+        let counted = count_impacts(&mut robot, done, n, |_| 0.0);
+        done = n;
+        let expected = ((t_end - t1) / (h / v)).floor() as i32 + 1;
+        println!("v_rel = {v} rad/s: {counted} impacts by t = {t_end} s, expected {expected}");
+        assert_eq!(counted, expected, "t = {t_end}");
+        let o = robot.outputs([0.0; 2]);
+        assert!(((o.dqm[1] - o.dq[1]).abs() - v).abs() < 1e-9 * v);
+    }
+}

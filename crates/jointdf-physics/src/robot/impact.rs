@@ -14,6 +14,14 @@ use jointdf_util::{det2, solve2};
 /// accumulated and the joint switches to contact mode (s).
 pub const ACCUMULATION_TIME: f64 = 1e-6;
 
+/// Closing speed (rad/s) from which a side that closes counts as an impact in
+/// `impacts`. Slower closings are a resting contact touching again, not a velocity jump:
+/// a regulated joint at rest to 1e-39 rad, whose torque's sign chatters at 1e-37 N m,
+/// leaves and re-enters its contact every other step at 1e-41 rad/s, which counted
+/// 500-1000 "impacts" per second. (1e-9 rad/s moves 1e-7 rad in 100 s, 1e-5 of the
+/// default play.) The impact law is applied all the same: only the count differs.
+pub const IMPACT_SPEED: f64 = 1e-9;
+
 impl Hybrid {
     /// Side (`+1`, `-1`) of each backlash joint that is at a side of its play (in
     /// contact, or in free play at or beyond a wall), 0 for the others. `forced` is a
@@ -113,7 +121,7 @@ impl Hybrid {
                     // Newton's law exactly (momentum holds to rounding).
                     self.x[IW + k] = self.x[IDQ + k] - side[k] * b[k];
                 }
-                if act[k] && u[k] > 0.0 {
+                if act[k] && u[k] >= IMPACT_SPEED {
                     self.impacts[k] = self.impacts[k].saturating_add(1);
                     self.record(t, k, JointEventKind::Impact);
                 }
@@ -330,5 +338,44 @@ fn solve_bilateral(w: &[[f64; 2]; 2], u: [f64; 2], closed: [bool; 2]) -> [f64; 2
         [true, false] => [u[0] / w[0][0], 0.0],
         [false, true] => [0.0, u[1] / w[1][1]],
         [true, true] => solve2(w, u),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::{JointModel, RobotParams};
+
+    /// The state the study's `j2-backlash-eps0-som-vsc-decoupled` reaches: the motor
+    /// against the side of the play, link and motor at 1e-39 rad/s, the torque's sign
+    /// chattering at 1e-37 N m. Closing at 1e-41 rad/s is no impact; at 1e-3 rad/s it is.
+    #[test]
+    fn a_resting_contact_touching_again_is_not_an_impact() {
+        let mut p = RobotParams {
+            decoupled: true,
+            ..RobotParams::default()
+        };
+        p.joints[1].model = JointModel::Backlash;
+        p.joints[1].eps = 0.0;
+        let c = Consts::new(&p);
+        let hh = c.j[1].half_h;
+        for (v_close, counted) in [(1e-41, 0), (1e-12, 0), (1e-3, 1)] {
+            let mut hy = Hybrid {
+                x: [0.0; 8],
+                modes: [JointMode::Rigid, JointMode::Free],
+                impacts: [0; 2],
+                last_event: None,
+                cap: None,
+            };
+            hy.x[IQ + 1] = 4e-39;
+            hy.x[IDQ + 1] = -8.8e-39;
+            hy.x[ID + 1] = hh;
+            hy.x[IW + 1] = -8.8e-39 + v_close;
+            hy.resolve_backlash(&c, [0.0, 4e-37], 1.0, None);
+            assert_eq!(hy.impacts[1], counted, "closing at {v_close:e} rad/s");
+            // The impact law applied all the same: the sides close (eps = 0).
+            assert_eq!(hy.modes[1], JointMode::ContactPos);
+            assert_eq!(hy.x[IW + 1], hy.x[IDQ + 1]);
+        }
     }
 }
