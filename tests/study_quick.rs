@@ -43,9 +43,53 @@ fn quick_study_reproduces_what_the_physics_guarantees() {
             }
         }
         let sim = &c["simulation"];
-        for key in ["class", "amplitude", "frequency", "offset"] {
-            assert!(!sim[key].is_null(), "{id}: simulation without {key}");
+        // Every key is there; `offset` is a number where the joint comes to rest
+        // (converged), `frequency` where it is measured (null when unresolved).
+        for key in [
+            "class",
+            "amplitude",
+            "frequency",
+            "offset",
+            "regime",
+            "reason",
+            "evidence",
+        ] {
+            assert!(sim.get(key).is_some(), "{id}: simulation without {key}");
         }
+        for key in ["class", "amplitude", "regime", "reason", "evidence"] {
+            assert!(!sim[key].is_null(), "{id}: simulation with a null {key}");
+        }
+        let regime = sim["regime"].as_str().unwrap();
+        assert!(
+            [
+                "converged",
+                "limit_cycle",
+                "diverging",
+                "irregular",
+                "drifting",
+                "unresolved"
+            ]
+            .contains(&regime),
+            "{id}: {regime}"
+        );
+        if regime == "converged" {
+            assert!(sim["offset"].is_f64(), "{id}: converged without offset");
+        } else {
+            assert!(sim["offset"].is_null(), "{id}: an offset without rest");
+        }
+        if regime == "limit_cycle" {
+            assert!(
+                sim["frequency"].is_f64(),
+                "{id}: a limit cycle without frequency"
+            );
+        }
+        assert_eq!(
+            sim["frequency"].is_null(),
+            sim["frequency_resolved"] == false,
+            "{id}: frequency {} resolved {}",
+            sim["frequency"],
+            sim["frequency_resolved"]
+        );
         // Every case has a prediction (computed without error) and a classified simulation.
         assert!(
             c["prediction_error"].is_null(),

@@ -20,6 +20,9 @@
 
 use serde::Serialize;
 
+mod state;
+pub use state::{Evidence, StateSettings, Verdict, classify_run, classify_state};
+
 /// Classes of INTERFACE.md's `simulation.class`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -28,6 +31,10 @@ pub enum Class {
     LimitCycle,
     Diverging,
     Irregular,
+    /// A sustained oscillation whose mean drifts ([`classify_state`] only).
+    Drifting,
+    /// A sustained oscillation faster than the samples resolve ([`classify_state`] only).
+    Unresolved,
 }
 
 impl Class {
@@ -37,6 +44,18 @@ impl Class {
             Class::LimitCycle => "limit_cycle",
             Class::Diverging => "diverging",
             Class::Irregular => "irregular",
+            Class::Drifting => "drifting",
+            Class::Unresolved => "unresolved",
+        }
+    }
+
+    /// The class among INTERFACE.md's four values of `simulation.class`: a drifting or
+    /// unresolved oscillation is sustained and not a limit cycle about a static offset
+    /// (nor one whose frequency is known), so "irregular".
+    pub fn interface(self) -> Class {
+        match self {
+            Class::Drifting | Class::Unresolved => Class::Irregular,
+            c => c,
         }
     }
 }

@@ -60,7 +60,7 @@ fn cell(
     let scenario = case.scenario(fmus.dir());
     let run =
         harness::run_with(fmus, &scenario, &RunOptions::default()).map_err(|e| e.to_string())?;
-    let b = classify::classify(&run.joints[1].e, case.step, &classify::Settings::default());
+    let b = classify::classify_run(&run, 2, &classify::StateSettings::default());
     Ok(GainCell {
         x,
         y,
@@ -70,7 +70,8 @@ fn cell(
             "converged"
         },
         predicted_frequency: stable.map(|p| p.frequency),
-        simulated: b.class,
+        // The map's four classes (INTERFACE.md's).
+        simulated: b.class.interface(),
         simulated_frequency: b.frequency,
     })
 }

@@ -414,7 +414,7 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             "- `{}`: predicted {}, simulated {}{}",
             c.id,
             c.agreement.predicted_class,
-            c.simulation.class.as_str(),
+            c.simulation.regime.as_str(),
             c.prediction_error
                 .as_ref()
                 .map_or(String::new(), |e| format!(" (prediction failed: {e})"))
@@ -448,7 +448,7 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             } else {
                 preds.join("; ")
             },
-            sm.class.as_str(),
+            sm.regime.as_str(),
             if sm.class == Class::LimitCycle {
                 g(sm.amplitude)
             } else {
@@ -478,9 +478,14 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
          steady state of the same physics code as the Robot2R FMU under a sinusoidal torque (long-window \
          average where the backlash response is not periodic).\n- Controller DFs: closed forms of MODEL.md \
          sec. 4 (the paper's printed 6b/7b are wrong), checked against numerical harmonic analysis.\n\
-         - Classification of a simulation: converged (motion at rest, the static offset reported), limit \
-         cycle (sustained and periodic: the fundamental's amplitude and the frequency from mean-level \
-         crossings), diverging, irregular (sustained, not periodic).\n- `results.json` holds every number of \
+         - Classification of a simulation, from the whole state of both joints (positions, velocities, \
+         torques, energy, impacts; each case's `simulation.reason` and `evidence` in results.json): \
+         converged (at rest, the static offset reported, or settling), limit cycle (sustained and \
+         periodic: the fundamental's amplitude of the detrended error and the frequency from the \
+         detrended velocity's zero crossings), diverging (energy or the oscillation about the moving \
+         mean growing), irregular (sustained, not periodic), drifting (a sustained oscillation whose \
+         mean drifts; `class` irregular), unresolved (faster than the samples resolve; `class` \
+         irregular, no frequency).\n- `results.json` holds every number of \
          this report."
     );
     s

@@ -125,13 +125,10 @@ pub(crate) fn compute(
     };
     match harness::run_with(fmus, &point.scenario, &RunOptions::default()) {
         Ok(run) => {
-            let series = &run.joints[sweep.joint - 1];
-            let b = classify::classify(
-                &series.e,
-                point.scenario.step,
-                &classify::Settings::default(),
-            );
-            e.class = b.class.as_str().to_owned();
+            let b = classify::classify_run(&run, sweep.joint, &classify::StateSettings::default());
+            // sweep.csv keeps the four classes of results.json (drifting and unresolved
+            // oscillations are irregular).
+            e.class = b.class.interface().as_str().to_owned();
             e.amplitude = finite(b.amplitude);
             e.frequency = finite(b.frequency);
             e.offset = finite(b.offset);
