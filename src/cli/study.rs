@@ -29,7 +29,7 @@ use crate::Failure;
 
 mod claims;
 mod figures;
-#[allow(dead_code)]
+mod judge;
 mod orbits;
 mod report;
 
@@ -328,6 +328,9 @@ pub struct Simulation {
     /// `(e, e')` at every communication point, for the phase-plane figures.
     #[serde(skip)]
     pub phase: Vec<(f64, f64)>,
+    /// The joint's last `[q, dq, qm, dqm]`: the seed of the exact-orbit search.
+    #[serde(skip)]
+    pub last_state: [f64; 4],
 }
 
 fn interface_class<S: serde::Serializer>(c: &Class, s: S) -> Result<S::Ok, S::Error> {
@@ -371,6 +374,10 @@ pub struct CaseResult {
     pub prediction: Vec<Prediction>,
     pub prediction_error: Option<String>,
     pub simulation: Simulation,
+    /// The periodic orbit of the continuous-time loop near the co-simulation's end
+    /// (study/orbits.rs), or in `exact_orbit_note` why there is none.
+    pub exact_orbit: Option<orbits::ExactOrbit>,
+    pub exact_orbit_note: Option<String>,
     pub agreement: Agreement,
     pub seconds: f64,
 }
@@ -605,70 +612,8 @@ fn simulate(fmus: &Fmus, case: &Case) -> Result<Simulation, String> {
         evidence: v.evidence,
         impacts: s.impacts.last().copied().unwrap_or(0),
         phase: s.e.iter().zip(&s.de).map(|(&e, &de)| (e, de)).collect(),
+        last_state: [&s.q, &s.dq, &s.qm, &s.dqm].map(|v| v.last().copied().unwrap_or(0.0)),
     })
-}
-
-fn compare(case: &Case, prediction: &[Prediction], sim: &Simulation) -> Agreement {
-    let stable: Vec<(usize, &Prediction)> = prediction
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| p.stable)
-        .collect();
-    let predicted_class = if stable.is_empty() {
-        "converged"
-    } else {
-        "limit_cycle"
-    };
-    let class_agrees = predicted_class == sim.class.as_str();
-    let mut a = Agreement {
-        predicted_class,
-        class_agrees,
-        frequency_error: None,
-        amplitude_error: None,
-        matched: None,
-        note: None,
-    };
-    if sim.class == Class::LimitCycle
-        && let Some((i, p)) = stable.iter().min_by(|x, y| {
-            let d = |p: &Prediction| (p.frequency / sim.frequency).ln().abs();
-            d(x.1).total_cmp(&d(y.1))
-        })
-    {
-        let fe = (sim.frequency - p.frequency) / p.frequency;
-        let ae = (sim.amplitude - p.amplitude) / p.amplitude;
-        a.frequency_error = Some(fe);
-        a.amplitude_error = Some(ae);
-        a.matched = Some(*i);
-        if fe.abs() > 0.1 {
-            let mut why = Vec::new();
-            if !case.decoupled {
-                why.push("coupled arm: the DF uses the decoupled diagonal inertia".to_owned());
-            }
-            if p.distortion > 0.1 {
-                why.push(format!(
-                    "harmonic distortion {:.0} % (the DF keeps the fundamental only)",
-                    100.0 * p.distortion
-                ));
-            }
-            if !p.plant_periodic {
-                why.push(
-                    "the forced backlash response is not periodic: its DF is a long-window average"
-                        .into(),
-                );
-            }
-            if sim.period_spread > 0.01 {
-                why.push(format!(
-                    "the simulated oscillation is not strictly periodic (period spread {:.1} %)",
-                    100.0 * sim.period_spread
-                ));
-            }
-            if why.is_empty() {
-                why.push("no single cause found: the quasi-linear approximation of this loop is poor here".into());
-            }
-            a.note = Some(why.join("; "));
-        }
-    }
-    a
 }
 
 /// Results of the whole study.
@@ -707,7 +652,8 @@ fn run_case(
         Err(e) => (Vec::new(), Some(e.clone())),
     };
     let simulation = simulate(fmus, case).map_err(|e| format!("case {}: {e}", case.id))?;
-    let agreement = compare(case, &prediction, &simulation);
+    let agreement = judge::compare(case, &prediction, &simulation);
+    let (exact_orbit, exact_orbit_note) = orbits::for_case(case, &simulation);
     Ok(CaseResult {
         id: case.id.clone(),
         group: case.group,
@@ -721,6 +667,8 @@ fn run_case(
         prediction,
         prediction_error,
         simulation,
+        exact_orbit,
+        exact_orbit_note,
         agreement,
         seconds: t0.elapsed().as_secs_f64(),
     })

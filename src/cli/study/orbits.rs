@@ -10,6 +10,7 @@
 //! (`ContinuousJoint`); friction and backlash joints (stick/slip, impacts) and the
 //! coupled arm are not covered, and such cases get no orbit, with the reason.
 
+use jointdf::classify::Class;
 use jointdf_df::ControllerDf;
 use jointdf_orbit::arm::{ContinuousJoint, Controller as OrbitController, JointOde};
 use jointdf_orbit::{
@@ -17,6 +18,8 @@ use jointdf_orbit::{
 };
 use jointdf_physics::robot::{JointModel, RobotParams};
 use serde::Serialize;
+
+use super::{Case, Simulation};
 
 /// An exact periodic orbit of the continuous-time loop.
 #[derive(Clone, Debug, Serialize)]
@@ -35,6 +38,31 @@ pub struct ExactOrbit {
     pub max_multiplier: f64,
     pub stable: bool,
     pub iterations: usize,
+}
+
+/// The exact-orbit stage for one case: an orbit when the co-simulation ends oscillating
+/// and the continuous loop covers the case, else the reason (`None, None` for a case that
+/// does not oscillate).
+pub fn for_case(case: &Case, sim: &Simulation) -> (Option<ExactOrbit>, Option<String>) {
+    if !matches!(
+        sim.regime,
+        Class::LimitCycle | Class::Drifting | Class::Irregular
+    ) {
+        return (None, None);
+    }
+    let found = case.robot_params().and_then(|p| {
+        let ctrl = case.controller.df()?;
+        let period = if sim.frequency.is_finite() && sim.frequency > 0.0 {
+            std::f64::consts::TAU / sim.frequency
+        } else {
+            f64::NAN
+        };
+        continuous_orbit(&p, case.joint - 1, &ctrl, sim.last_state, period)
+    });
+    match found {
+        Ok(o) => (Some(o), None),
+        Err(e) => (None, Some(e)),
+    }
 }
 
 /// The continuous-time orbit near the co-simulation's end, or why there is none.

@@ -424,7 +424,7 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
     let _ = writeln!(s, "\n## All cases\n");
     let _ = writeln!(
         s,
-        "| case | predicted limit cycles (a [rad], w [rad/s], stable) | simulated | a_sim [rad] | w_sim [rad/s] | offset [rad] | w error | a error |\n|---|---|---|---|---|---|---|---|"
+        "| case | predicted limit cycles (a [rad], w [rad/s], stable) | exact orbit, continuous loop (a, w, max abs multiplier) | simulated | a_sim [rad] | w_sim [rad/s] | offset [rad] | w error | a error |\n|---|---|---|---|---|---|---|---|---|"
     );
     for c in &r.cases {
         let preds: Vec<String> = c
@@ -440,15 +440,27 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             })
             .collect();
         let sm = &c.simulation;
+        let orbit = match (&c.exact_orbit, &c.exact_orbit_note) {
+            (Some(o), _) => format!(
+                "{} / {} / {} ({})",
+                g(o.amplitude),
+                g(o.frequency),
+                g(o.max_multiplier),
+                if o.stable { "stable" } else { "unstable" }
+            ),
+            (None, Some(why)) => format!("none: {why}"),
+            (None, None) => String::new(),
+        };
         let _ = writeln!(
             s,
-            "| `{}` | {} | {} | {} | {} | {} | {} | {} |",
+            "| `{}` | {} | {} | {} | {} | {} | {} | {} | {} |",
             c.id,
             if preds.is_empty() {
                 "none".into()
             } else {
                 preds.join("; ")
             },
+            orbit,
             sm.regime.as_str(),
             if sm.class == Class::LimitCycle {
                 g(sm.amplitude)
