@@ -14,12 +14,16 @@
 //!   deterministic.
 //! * [`mod@predict`]: the harmonic balance `N_c(a, w) = -1/N_p(a, w)` for the regulation
 //!   loop `e = -q`: every solution in a box, with its stability (Loeb) and distortion.
+//! * [`coupled`]: the coupled prediction: the joint under test on the linearized coupled
+//!   arm, the other joint's loop closed (a frequency-dependent plant `G_c(jw)`), solved
+//!   by the same harmonic balance.
 //!
 //! Pure: no I/O, no unsafe, deterministic (parallel results equal sequential ones).
 #![forbid(unsafe_code)]
 
 pub mod complex;
 pub mod controller;
+pub mod coupled;
 pub mod forced;
 pub mod harmonic;
 pub mod linear;
@@ -30,6 +34,7 @@ pub mod predict;
 
 pub use complex::Complex;
 pub use controller::ControllerDf;
+pub use coupled::{CoupledPlant, OtherJoint, OtherLoop, predict_coupled, predict_coupled_with};
 pub use forced::{DfError, ForcedResponse, Numerics};
 pub use linear::TransferFunction;
 pub use map::{
@@ -38,4 +43,6 @@ pub use map::{
 };
 pub use nonlinearity::{StaticNonlinearity, n_sat};
 pub use plant::{Coordinate, PlantDf, PlantPoint};
-pub use predict::{Bounds, Prediction, SolveOptions, predict, predict_with};
+pub use predict::{
+    Bounds, LoopPlant, Prediction, SolveOptions, predict, predict_loop, predict_with,
+};

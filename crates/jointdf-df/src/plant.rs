@@ -121,7 +121,7 @@ pub struct PlantPoint {
 }
 
 impl PlantPoint {
-    fn analytic(torque: f64, w: f64, a: f64, np: Complex) -> Self {
+    pub(crate) fn analytic(torque: f64, w: f64, a: f64, np: Complex) -> Self {
         let moving = np.abs() > 0.0 && a > 0.0;
         PlantPoint {
             torque,

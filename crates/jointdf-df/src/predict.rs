@@ -69,7 +69,7 @@
 
 use crate::complex::Complex;
 use crate::controller::ControllerDf;
-use crate::forced::DfError;
+use crate::forced::{DfError, Numerics};
 use crate::plant::{Coordinate, PlantDf, PlantPoint};
 use jointdf_util::{det2, solve2};
 use rayon::prelude::*;
@@ -187,6 +187,52 @@ pub fn predict(
     predict_with(controller, plant, bounds, &SolveOptions::default())
 }
 
+/// A plant the harmonic balance can be solved for: what [`predict_loop`] needs of it.
+/// [`PlantDf`] (a decoupled joint, the paper's) and
+/// [`CoupledPlant`](crate::coupled::CoupledPlant) (the joint on the linearized coupled
+/// arm) implement it.
+pub trait LoopPlant: Sync {
+    /// Checks the parameters.
+    fn validate(&self) -> Result<(), DfError>;
+    /// Whether evaluations simulate (numerical DF: coarser steps and tolerances).
+    fn is_numerical(&self) -> bool;
+    /// The numerical settings of a numerical plant.
+    fn numerics(&self) -> Option<&Numerics>;
+    /// The coordinate [`at_natural`](Self::at_natural) takes.
+    fn coordinate(&self) -> Coordinate;
+    /// The natural-coordinate value (torque amplitude) for the position amplitude `a`,
+    /// an estimate used to span the seeding grid.
+    fn torque_estimate(&self, a: f64, w: f64) -> f64;
+    /// The plant DF at the natural coordinate `x` and frequency `w`.
+    fn at_natural(&self, x: f64, w: f64) -> Result<PlantPoint, DfError>;
+    /// The linear backbone, filtering the controller's harmonics (distortion).
+    fn linear_part(&self, w: f64) -> Complex;
+}
+
+impl LoopPlant for PlantDf {
+    fn validate(&self) -> Result<(), DfError> {
+        PlantDf::validate(self)
+    }
+    fn is_numerical(&self) -> bool {
+        PlantDf::is_numerical(self)
+    }
+    fn numerics(&self) -> Option<&Numerics> {
+        PlantDf::numerics(self)
+    }
+    fn coordinate(&self) -> Coordinate {
+        PlantDf::coordinate(self)
+    }
+    fn torque_estimate(&self, a: f64, w: f64) -> f64 {
+        PlantDf::torque_estimate(self, a, w)
+    }
+    fn at_natural(&self, x: f64, w: f64) -> Result<PlantPoint, DfError> {
+        PlantDf::at_natural(self, x, w)
+    }
+    fn linear_part(&self, w: f64) -> Complex {
+        PlantDf::linear_part(self, w)
+    }
+}
+
 #[derive(Clone, Copy)]
 struct Eval {
     f: Complex,
@@ -194,13 +240,13 @@ struct Eval {
     point: PlantPoint,
 }
 
-struct Problem<'a> {
+struct Problem<'a, P: LoopPlant + ?Sized> {
     c: &'a ControllerDf,
-    p: &'a PlantDf,
+    p: &'a P,
     numerical: bool,
 }
 
-impl Problem<'_> {
+impl<P: LoopPlant + ?Sized> Problem<'_, P> {
     fn eval(&self, xi: f64, eta: f64) -> Result<Eval, DfError> {
         let (x, w) = (xi.exp(), eta.exp());
         let point = self.p.at_natural(x, w)?;
@@ -222,6 +268,17 @@ impl Problem<'_> {
 pub fn predict_with(
     controller: &ControllerDf,
     plant: &PlantDf,
+    bounds: Bounds,
+    opts: &SolveOptions,
+) -> Result<Vec<Prediction>, DfError> {
+    predict_loop(controller, plant, bounds, opts)
+}
+
+/// The harmonic balance `1 + N_c(a, w) N_p(a, w) = 0` for any [`LoopPlant`]: the solver
+/// of [`predict_with`] (seeding, Newton, Loeb, distortion), unchanged.
+pub fn predict_loop<P: LoopPlant + ?Sized>(
+    controller: &ControllerDf,
+    plant: &P,
     bounds: Bounds,
     opts: &SolveOptions,
 ) -> Result<Vec<Prediction>, DfError> {
@@ -358,12 +415,16 @@ pub fn predict_with(
 }
 
 /// Finite-difference steps in (xi, eta).
-fn fd_step(prob: &Problem) -> f64 {
+fn fd_step<P: LoopPlant + ?Sized>(prob: &Problem<P>) -> f64 {
     if prob.numerical { 3e-3 } else { 1e-6 }
 }
 
 /// Central-difference Jacobian of (U, V) and of ln a w.r.t. (xi, eta).
-fn jacobian(prob: &Problem, xi: f64, eta: f64) -> Option<([[f64; 2]; 2], [f64; 2])> {
+fn jacobian<P: LoopPlant + ?Sized>(
+    prob: &Problem<P>,
+    xi: f64,
+    eta: f64,
+) -> Option<([[f64; 2]; 2], [f64; 2])> {
     let h = fd_step(prob);
     let xp = prob.eval(xi + h, eta).ok()?;
     let xm = prob.eval(xi - h, eta).ok()?;
@@ -378,8 +439,8 @@ fn jacobian(prob: &Problem, xi: f64, eta: f64) -> Option<([[f64; 2]; 2], [f64; 2
     Some(([[dx.re, de.re], [dx.im, de.im]], da))
 }
 
-fn newton(
-    prob: &Problem,
+fn newton<P: LoopPlant + ?Sized>(
+    prob: &Problem<P>,
     start: (f64, f64),
     tol: f64,
     opts: &SolveOptions,
@@ -445,8 +506,8 @@ fn newton(
     }
 }
 
-fn finish(
-    prob: &Problem,
+fn finish<P: LoopPlant + ?Sized>(
+    prob: &Problem<P>,
     z: (f64, f64),
     opts: &SolveOptions,
     bounds: &Bounds,
