@@ -5,7 +5,15 @@
 //! jointdf predict --joint 2 --plant backlash --eps 0.8 --controller vsc --order 1
 //!     [--a-min 1e-3 --a-max 1 --w-min 0.5 --w-max 100] [--json] [--svg FILE]
 //! jointdf predict --plant tf --num 8 --den 1,2,2,1 --controller saturation --a-max 10
+//! jointdf predict --joint 2 --plant flexible --controller vsc --order 2 --coupled
+//!     [--comm-step 1e-3]
 //! ```
+//!
+//! `--coupled`: the joint on the coupled arm linearized at the references 0, the other
+//! joint rigid and regulated by the same controller (the study's coupled cases), its
+//! loop closed ([`jointdf_df::coupled`]); `--comm-step H` holds both torques over
+//! communication steps of H seconds, as a co-simulation does. The JSON says which
+//! plant model was used: `"model": "decoupled"` or `"coupled"`.
 //!
 //! Plant and controller parameters as in `jointdf df` (FMU names). Each predicted limit
 //! cycle: amplitude of the link position (= of the error) [rad], frequency [rad/s],
@@ -18,13 +26,16 @@ use std::path::PathBuf;
 
 use jointdf::charts::{self, ComplexCurve, fmt_num};
 use jointdf_df::map::{logspace, plant_map_warm};
-use jointdf_df::{Bounds, Complex, ControllerDf, PlantDf, Prediction, SolveOptions, predict_with};
+use jointdf_df::{
+    Bounds, Complex, ControllerDf, PlantDf, Prediction, SolveOptions, predict_coupled_with,
+    predict_with,
+};
 use serde::Serialize;
 
 use crate::Failure;
 use crate::cli::df::{
-    ControllerParams, PlantParams, build_controller, build_plant, cell, describe_controller,
-    describe_plant, print_json, short_plant, write_or_fail,
+    ControllerParams, PlantParams, build_controller, build_coupled_plant, build_plant, cell,
+    describe_controller, describe_plant, print_json, short_plant, write_or_fail,
 };
 
 #[derive(clap::Args)]
@@ -60,19 +71,40 @@ pub struct Args {
     /// Print JSON instead of the table
     #[arg(long)]
     pub json: bool,
-    /// Write the overlay chart N_c and -1/N_p with the intersections (SVG)
+    /// Write the overlay chart N_c and -1/N_p with the intersections (SVG; decoupled only)
     #[arg(long, value_name = "FILE.svg")]
     pub svg: Option<PathBuf>,
+    /// Predict on the coupled arm (linearized at the references 0), the other joint rigid
+    /// and regulated by the same controller, its loop closed; default: the decoupled joint
+    #[arg(long)]
+    pub coupled: bool,
+    /// With --coupled: the torques held over communication steps of H seconds (the
+    /// co-simulation's zero-order hold); default 0, continuous time
+    #[arg(
+        long,
+        value_name = "H",
+        requires = "coupled",
+        allow_negative_numbers = true
+    )]
+    pub comm_step: Option<f64>,
 }
 
 #[derive(Serialize)]
 struct Out<'a> {
+    /// "decoupled" (the joint's constant diagonal inertia) or "coupled".
+    model: &'static str,
     joint: i64,
     plant_model: &'a str,
     plant: &'a PlantDf,
     controller_type: &'a str,
     controller: &'a ControllerDf,
     bounds: Bounds,
+    /// The other joint's controller (coupled only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    other_controller: Option<&'a ControllerDf>,
+    /// The communication step of the hold (coupled only), s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    comm_step: Option<f64>,
     prediction: &'a [Prediction],
 }
 
@@ -121,18 +153,42 @@ pub fn run(args: Args) -> Result<(), Failure> {
             return Err(Failure::usage(format!("{name} {n}: must be in [2, 2000]")));
         }
     }
-    let preds = predict_with(&controller, &plant, bounds, &opts).map_err(|e| match e {
+    if args.coupled && args.svg.is_some() {
+        return Err(Failure::usage(
+            "--svg draws the decoupled -1/N_p: not available with --coupled",
+        ));
+    }
+    let step = args.comm_step.unwrap_or(0.0);
+    let coupled = if args.coupled {
+        Some(build_coupled_plant(
+            &args.plant,
+            &args.plant_params,
+            &controller,
+            step,
+        )?)
+    } else {
+        None
+    };
+    let preds = match &coupled {
+        Some(c) => predict_coupled_with(&controller, c, bounds, &opts),
+        None => predict_with(&controller, &plant, bounds, &opts),
+    }
+    .map_err(|e| match e {
         jointdf_df::DfError::Param(_) => Failure::usage(e),
         _ => Failure::run(e),
     })?;
+    let model = if args.coupled { "coupled" } else { "decoupled" };
     if args.json {
         print_json(&Out {
+            model,
             joint: args.plant_params.joint,
             plant_model: &args.plant,
             plant: &plant,
             controller_type: &args.controller,
             controller: &controller,
             bounds,
+            other_controller: coupled.as_ref().map(|c| c.other()),
+            comm_step: coupled.as_ref().map(|_| step),
             prediction: &preds,
         })?;
     } else {
@@ -141,6 +197,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
             describe_plant(&plant, args.plant_params.joint),
             describe_controller(&controller)
         );
+        if args.coupled {
+            println!(
+                "# coupled arm, linearized at the references 0: the other joint rigid under \
+                 the same controller, its loop closed; torques held over {} s",
+                fmt_num(step)
+            );
+        } else {
+            println!("# decoupled joint (constant diagonal inertia)");
+        }
         println!(
             "# search box: a in [{}, {}] rad, w in [{}, {}] rad/s",
             fmt_num(bounds.a_min),

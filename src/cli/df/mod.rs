@@ -23,7 +23,8 @@ use jointdf::charts::{self, Family, fmt_num};
 use jointdf_df::map::{controller_map, plant_map_torque, plant_map_warm};
 use jointdf_df::plant::{link_inertia, motor_inertia};
 use jointdf_df::{
-    Complex, ControllerDf, Coordinate, Numerics, PlantDf, StaticNonlinearity, TransferFunction,
+    Complex, ControllerDf, Coordinate, CoupledPlant, Numerics, PlantDf, StaticNonlinearity,
+    TransferFunction,
 };
 use jointdf_fmus::{pid::PidFmu, robot2r::Robot2R, vsc::Vsc};
 use jointdf_physics::controllers::SurfaceOrder;

@@ -239,6 +239,59 @@ pub fn build_controller(kind: &str, p: &ControllerParams) -> Result<ControllerDf
 
 /// The plant DF of model `model` at joint `p.joint` (defaults: MODEL.md).
 pub fn build_plant(model: &str, p: &PlantParams) -> Result<PlantDf, Failure> {
+    match build_arm(model, p, true)? {
+        Arm::Linear(g) => Ok(g),
+        Arm::Robot(r, joint, numerics) => {
+            if model == "friction-imposed" {
+                let jp = &r.joints[joint];
+                return Ok(PlantDf::FrictionImposed {
+                    j: link_inertia(&r, joint) + motor_inertia(&r, joint),
+                    kc: jp.kc,
+                    bv: jp.bv,
+                });
+            }
+            PlantDf::from_robot_with(&r, joint, numerics).map_err(|e| Failure::usage(e.to_string()))
+        }
+    }
+}
+
+/// `predict --coupled`: joint `p.joint` of model `model` on the coupled arm, linearized
+/// at the references 0, the other joint rigid and regulated by `other` (the study's
+/// coupled cases), the torques held over `step` seconds (0: continuous).
+pub fn build_coupled_plant(
+    model: &str,
+    p: &PlantParams,
+    other: &ControllerDf,
+    step: f64,
+) -> Result<CoupledPlant, Failure> {
+    if matches!(model, "tf" | "friction-imposed") {
+        return Err(Failure::usage(format!(
+            "--coupled needs a joint of the arm (rigid, friction, backlash, flexible), not --plant {model}"
+        )));
+    }
+    if !(step.is_finite() && step >= 0.0) {
+        return Err(Failure::usage(format!("--comm-step {step}: must be >= 0")));
+    }
+    if matches!(other, ControllerDf::Static(_)) {
+        return Err(Failure::usage(
+            "--coupled: the other joint's controller (the same as the joint under test's) must be a VSC or a PID",
+        ));
+    }
+    let Arm::Robot(r, joint, numerics) = build_arm(model, p, false)? else {
+        unreachable!("a joint model")
+    };
+    CoupledPlant::with_numerics(&r, joint, [0.0, 0.0], other.clone(), numerics)
+        .map(|c| c.with_communication_step(step))
+        .map_err(|e| Failure::usage(e.to_string()))
+}
+
+/// A plant's parameters: a transfer function, or the arm with the joint under test.
+enum Arm {
+    Linear(PlantDf),
+    Robot(RobotParams, usize, Numerics),
+}
+
+fn build_arm(model: &str, p: &PlantParams, decoupled: bool) -> Result<Arm, Failure> {
     if !PLANT_MODELS.contains(&model) {
         return Err(unknown("plant model", model, &PLANT_MODELS));
     }
@@ -271,7 +324,7 @@ pub fn build_plant(model: &str, p: &PlantParams) -> Result<PlantDf, Failure> {
         let g = TransferFunction::new(parse_coeffs(num, "--num")?, parse_coeffs(den, "--den")?);
         g.validate()
             .map_err(|e| Failure::usage(format!("invalid parameter: {e}")))?;
-        return Ok(PlantDf::Linear(g));
+        return Ok(Arm::Linear(PlantDf::Linear(g)));
     }
     let joint = match p.joint {
         1 | 2 => (p.joint - 1) as usize,
@@ -319,7 +372,7 @@ pub fn build_plant(model: &str, p: &PlantParams) -> Result<PlantDf, Failure> {
     ]);
     let model_name = names("model");
     values.push((&model_name, ParamValue::Integer(model_code)));
-    values.push(("decoupled", ParamValue::Boolean(true)));
+    values.push(("decoupled", ParamValue::Boolean(decoupled)));
     let r: RobotParams = with_parameters::<Robot2R>(&values)
         .map_err(|e| invalid("plant", e))?
         .params;
@@ -341,15 +394,7 @@ pub fn build_plant(model: &str, p: &PlantParams) -> Result<PlantDf, Failure> {
             numerics.steps_per_period
         )));
     }
-    if model == "friction-imposed" {
-        let jp = &r.joints[joint];
-        return Ok(PlantDf::FrictionImposed {
-            j: link_inertia(&r, joint) + motor_inertia(&r, joint),
-            kc: jp.kc,
-            bv: jp.bv,
-        });
-    }
-    PlantDf::from_robot_with(&r, joint, numerics).map_err(|e| Failure::usage(e.to_string()))
+    Ok(Arm::Robot(r, joint, numerics))
 }
 
 /// One-line description of a controller.

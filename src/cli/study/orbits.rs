@@ -12,7 +12,9 @@
 
 use jointdf_df::ControllerDf;
 use jointdf_orbit::arm::{ContinuousJoint, Controller as OrbitController, JointOde};
-use jointdf_orbit::{Flow, OdeFlow, Problem, Section, Settings, Stop, fundamental, next_crossing, shoot};
+use jointdf_orbit::{
+    Flow, OdeFlow, Problem, Section, Settings, Stop, fundamental, next_crossing, shoot,
+};
 use jointdf_physics::robot::{JointModel, RobotParams};
 use serde::Serialize;
 
@@ -88,8 +90,8 @@ pub fn continuous_orbit(
     }
     let mean = sum / f64::from(n);
     let section = Section::coordinate(4, 0, mean, 1);
-    let Some((start, _)) = next_crossing(&flow, &x, t, &section, 0.0, 4.0 * period, 0.05 * period)
-        .map_err(|e| e.0)?
+    let Some((start, _)) =
+        next_crossing(&flow, &x, t, &section, 0.0, 4.0 * period, 0.05 * period).map_err(|e| e.0)?
     else {
         return Err("the continuous loop does not cross the mean of q: no oscillation".into());
     };
@@ -109,7 +111,10 @@ pub fn continuous_orbit(
     );
     let stop = format!("{:?}", orbit.stop).to_lowercase();
     if orbit.stop != Stop::Converged {
-        return Err(format!("shooting stopped: {stop} after {} iterations", orbit.iterations));
+        return Err(format!(
+            "shooting stopped: {stop} after {} iterations",
+            orbit.iterations
+        ));
     }
     let m = orbit
         .multipliers
