@@ -288,7 +288,7 @@ pub fn build_coupled_plant(
 /// A plant's parameters: a transfer function, or the arm with the joint under test.
 enum Arm {
     Linear(PlantDf),
-    Robot(RobotParams, usize, Numerics),
+    Robot(Box<RobotParams>, usize, Numerics),
 }
 
 fn build_arm(model: &str, p: &PlantParams, decoupled: bool) -> Result<Arm, Failure> {
@@ -394,7 +394,7 @@ fn build_arm(model: &str, p: &PlantParams, decoupled: bool) -> Result<Arm, Failu
             numerics.steps_per_period
         )));
     }
-    Ok(Arm::Robot(r, joint, numerics))
+    Ok(Arm::Robot(Box::new(r), joint, numerics))
 }
 
 /// One-line description of a controller.
