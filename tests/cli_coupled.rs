@@ -3,26 +3,11 @@
 //! against the coupled plant written out here (the 2x2 mass matrix of MODEL.md at
 //! q2 = 0, the other joint's saturated PID at its own amplitude), and bad input.
 
-use std::process::{Command, Output};
-
 use serde_json::Value;
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_jointdf"))
-        .args(args)
-        .output()
-        .expect("run jointdf")
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "jointdf {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("valid JSON on stdout")
-}
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{json, run};
 
 fn cycles(v: &Value) -> Vec<(f64, f64, bool)> {
     v["prediction"]

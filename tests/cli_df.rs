@@ -5,26 +5,12 @@
 //! with a non-zero exit status.
 
 use std::f64::consts::PI;
-use std::process::{Command, Output};
 
 use serde_json::Value;
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_jointdf"))
-        .args(args)
-        .output()
-        .expect("run jointdf")
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "jointdf {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("valid JSON on stdout")
-}
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{json, run};
 
 /// `(re, im)` of a `{ "re": .., "im": .. }` object.
 fn cx(v: &Value) -> (f64, f64) {
