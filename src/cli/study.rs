@@ -176,32 +176,26 @@ impl Controller {
         }
         .map_err(|e| e.to_string())
     }
+    /// The controller's joint of the scenario: its FMU and [`Controller::parameters`].
     fn joint(&self) -> Joint {
-        match *self {
-            Controller::Vsc {
-                order,
-                k,
-                tau_max,
-                c,
-                xi,
-                omega_n,
-            } => Joint::vsc(order)
-                .with("K", k)
-                .with("tau_max", tau_max)
-                .with("c", c)
-                .with("xi", xi)
-                .with("omega_n", omega_n),
-            Controller::Pid {
-                kp,
-                ki,
-                kd,
-                tau_max,
-            } => Joint::pid()
-                .with("Kp", kp)
-                .with("Ki", ki)
-                .with("Kd", kd)
-                .with("tau_max", tau_max),
-        }
+        let joint = match self {
+            Controller::Vsc { order, .. } => Joint::vsc(*order),
+            Controller::Pid { .. } => Joint::pid(),
+        };
+        self.parameters()
+            .into_iter()
+            .fold(joint, |j, (name, v)| j.with(name, scenario_value(v)))
+    }
+}
+
+/// A parameter value of the FMUs as a scenario value (the study's FMUs have no String
+/// parameter).
+fn scenario_value(v: ParamValue) -> Value {
+    match v {
+        ParamValue::Integer(i) => Value::Integer(i64::from(i)),
+        ParamValue::Boolean(b) => Value::Boolean(b),
+        ParamValue::Real(x) => Value::Real(x),
+        ParamValue::String(_) => unreachable!("the study's FMUs have no String parameter"),
     }
 }
 
@@ -259,15 +253,7 @@ impl Case {
         let robot: BTreeMap<String, Value> = self
             .robot_table()
             .into_iter()
-            .map(|(n, v)| {
-                let v = match v {
-                    ParamValue::Integer(i) => Value::Integer(i64::from(i)),
-                    ParamValue::Boolean(b) => Value::Boolean(b),
-                    ParamValue::Real(x) => Value::Real(x),
-                    ParamValue::String(_) => unreachable!("Robot2R has no String parameter"),
-                };
-                (n, v)
-            })
+            .map(|(n, v)| (n, scenario_value(v)))
             .collect();
         let j = self.joint;
         let under_test = self.controller.joint();

@@ -149,7 +149,6 @@ pub fn continuous_orbit(
         .as_ref()
         .ok_or("no Floquet multipliers for the orbit")?;
     let fu = fundamental(&flow, &orbit.x0, 0.0, orbit.period, 0, 512).map_err(|e| e.0)?;
-    let _ = flow.dim();
     Ok(ExactOrbit {
         r#loop: "continuous",
         stop,
