@@ -44,7 +44,7 @@ fn cell(
 ) -> Result<GainCell, String> {
     let case = Case {
         id: format!("map-{}-{x:.3}-{y:.3}", controller.label()),
-        group: "gain_map",
+        groups: vec!["gain_map"],
         joint: 2,
         plant: Plant::Flexible,
         controller,
@@ -194,7 +194,7 @@ impl Out<'_> {
 fn joint2(plant: Plant) -> Result<PlantDf, String> {
     let case = Case {
         id: String::new(),
-        group: "",
+        groups: Vec::new(),
         joint: 2,
         plant,
         controller: Controller::fom(),
@@ -257,7 +257,7 @@ pub fn write_all(dir: &Path, results: &Results, quick: bool) -> Result<Figures, 
         .cases
         .iter()
         .filter(|c| c.decoupled && c.joint == 2 && matches!(c.controller, Controller::Vsc { .. }))
-        .filter(|c| c.group == "backlash_eps" || c.plant == Plant::Flexible)
+        .filter(|c| c.in_group("backlash_eps") || c.plant == Plant::Flexible)
         .take(if quick { 2 } else { 8 })
         .collect();
     // Every plant chart at once: the numerical maps are slow at a few points each, so
@@ -401,7 +401,7 @@ pub fn write_all(dir: &Path, results: &Results, quick: bool) -> Result<Figures, 
         "de/dt [rad/s]",
     );
     for c in results.cases.iter().filter(|c| {
-        c.group == "base"
+        c.in_group("base")
             && c.decoupled
             && c.joint == 2
             && matches!(c.plant, Plant::Rigid | Plant::Friction { .. })
