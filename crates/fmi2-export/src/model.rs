@@ -123,8 +123,13 @@ pub struct Variable<M> {
     /// when the value is set.
     pub min: Option<f64>,
     pub max: Option<f64>,
-    /// For outputs: the inputs (by name) the output depends on directly.
+    /// For outputs: the inputs (by name) the output depends on directly (for Model
+    /// Exchange, states too). For derivatives: the states and inputs they depend on.
     pub depends_on: &'static [&'static str],
+    /// For a derivative: the name of the state variable it is the time derivative of
+    /// (`derivative="<index>"` in the modelDescription). The continuous-state vector is
+    /// the list of these states, in the order of the derivative variables in the table.
+    pub derivative_of: Option<&'static str>,
     pub value: Value<M>,
 }
 
@@ -151,6 +156,7 @@ impl<M> Variable<M> {
             min: None,
             max: None,
             depends_on: &[],
+            derivative_of: None,
             value,
         }
     }
@@ -186,6 +192,14 @@ impl<M> Variable<M> {
             description,
             Value::Real(Access { get, set: None }),
         )
+    }
+
+    /// A Real local (a state or a derivative that is no output): read-only, like an
+    /// output.
+    pub const fn real_local(name: &'static str, about: &'static str, get: fn(&M) -> f64) -> Self {
+        let mut v = Self::real_out(name, about, get);
+        v.causality = Causality::Local;
+        v
     }
 
     /// A settable Integer (parameter or input).
@@ -258,6 +272,12 @@ impl<M> Variable<M> {
 
     pub const fn depends_on(mut self, inputs: &'static [&'static str]) -> Self {
         self.depends_on = inputs;
+        self
+    }
+
+    /// This variable is the time derivative of the state variable named `state`.
+    pub const fn derivative_of(mut self, state: &'static str) -> Self {
+        self.derivative_of = Some(state);
         self
     }
 
@@ -336,7 +356,31 @@ impl Events {
     }
 }
 
-/// A model exported as an FMI 2.0 Co-Simulation FMU.
+/// What a model declares for Model Exchange.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ModelExchangeInfo {
+    pub number_of_states: usize,
+    pub number_of_event_indicators: usize,
+    pub provides_directional_derivative: bool,
+    pub completed_integrator_step_not_needed: bool,
+}
+
+/// What fmi2NewDiscreteStates reports (fmi2EventInfo).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// The continuous states were reset (an impact, a stop): valuesOfContinuousStatesChanged.
+    pub states_changed: bool,
+    /// newDiscreteStatesNeeded: call event_update again (the layer loops on fmi2NewDiscreteStates).
+    pub again: bool,
+    pub terminate: bool,
+    pub next_time_event: Option<f64>,
+    /// nominalsOfContinuousStatesChanged
+    pub nominals_changed: bool,
+}
+
+/// A model exported as an FMI 2.0 Co-Simulation FMU, and optionally Model Exchange
+/// (the `model_exchange` .. `directional_derivative` methods, whose defaults are those of
+/// a Co-Simulation-only model).
 ///
 /// The model's struct holds its parameters, inputs and internal state; `Clone` gives
 /// fmi2GetFMUstate, serde gives the serialized FMU state (validated on the way in).
@@ -377,4 +421,77 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
 
     /// Advance from `t` to `t + h` with the inputs held constant.
     fn do_step(&mut self, t: f64, h: f64, events: &mut Events) -> Result<StepOutcome, String>;
+
+    /// Some(..) when the FMU also provides Model Exchange.
+    fn model_exchange() -> Option<&'static ModelExchangeInfo> {
+        None
+    }
+
+    /// Called by fmi2ExitInitializationMode instead of nothing when instantiated as ME,
+    /// after `initialize` (default: nothing).
+    fn enter_model_exchange(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// fmi2SetTime.
+    fn set_time(&mut self, t: f64) {
+        let _ = t;
+    }
+
+    /// fmi2GetContinuousStates (x.len() == number_of_states, checked by the layer).
+    fn continuous_states(&self, x: &mut [f64]) {
+        let _ = x;
+    }
+
+    /// fmi2SetContinuousStates (finite values, checked by the layer). An Err is fmi2Error
+    /// and the layer keeps the previous states (it restores a clone).
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        let _ = x;
+        Ok(())
+    }
+
+    /// fmi2GetDerivatives at the current time, states and inputs, modes held.
+    fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
+        let _ = dx;
+        Ok(())
+    }
+
+    /// fmi2GetEventIndicators, modes held (a sign change = a state event).
+    fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), String> {
+        let _ = z;
+        Ok(())
+    }
+
+    /// fmi2GetNominalsOfContinuousStates (default 1.0 each, filled by the layer if not
+    /// overridden).
+    fn nominals(&self, n: &mut [f64]) {
+        n.fill(1.0)
+    }
+
+    /// fmi2NewDiscreteStates: apply the resets and mode switches of the events whose
+    /// indicators crossed (or of time events), at the current time and state.
+    fn event_update(&mut self, events: &mut Events) -> Result<EventUpdate, String> {
+        let _ = events;
+        Ok(EventUpdate::default())
+    }
+
+    /// fmi2CompletedIntegratorStep: Ok(true) asks for event mode (enterEventMode).
+    fn completed_integrator_step(&mut self) -> Result<bool, String> {
+        Ok(false)
+    }
+
+    /// fmi2GetDirectionalDerivative: for each `unknown` value reference, the sum over
+    /// `known` value references of d unknown / d known * dv_known[j]. Knowns are states or
+    /// inputs; unknowns are derivatives or outputs (the layer checks that the references
+    /// exist and are Reals, and the lengths).
+    fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        let _ = (unknowns, knowns, dv_known, dv_unknown);
+        Err("fmi2GetDirectionalDerivative is not provided by this model".into())
+    }
 }
