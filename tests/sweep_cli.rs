@@ -5,9 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn fmu_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu")
-}
+mod common;
+use common::fmu_dir;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("jointdf-{name}-{}", std::process::id()));
@@ -17,10 +16,6 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn jointdf(args: &[&str], extra: &[&Path]) -> Output {
-    assert!(
-        fmu_dir().join("Robot2R.fmu").exists(),
-        "build the FMUs first with `cargo run --release -p fmu-build`"
-    );
     let mut c = Command::new(env!("CARGO_BIN_EXE_jointdf"));
     c.arg("sweep")
         .args(extra)

@@ -77,7 +77,10 @@ fn claim1(cases: &[CaseResult]) -> Claim {
 }
 
 fn claim2(cases: &[CaseResult]) -> Claim {
-    let pid: Vec<&CaseResult> = cases.iter().filter(|c| c.in_group("friction_pid")).collect();
+    let pid: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.in_group("friction_pid"))
+        .collect();
     let mut lines = Vec::new();
     let mut intersects = Vec::new();
     for c in &pid {
@@ -141,7 +144,10 @@ fn claim2(cases: &[CaseResult]) -> Claim {
 }
 
 fn claim3(cases: &[CaseResult]) -> Claim {
-    let bl: Vec<&CaseResult> = cases.iter().filter(|c| c.in_group("backlash_eps")).collect();
+    let bl: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.in_group("backlash_eps"))
+        .collect();
     let mut rows = Vec::new();
     for ord in [1, 2] {
         let mut pts: Vec<&&CaseResult> = bl.iter().filter(|c| order(c) == ord).collect();
