@@ -1,5 +1,5 @@
 //! `jointdf predict --coupled` through the built binary: the `model` field, the study's
-//! coupled flexible SOM case, and `-1/N_p` at a predicted cycle of the rigid joint 2
+//! coupled flexible SOM cases (joint 2 and joint 1), and `-1/N_p` at a predicted cycle of the rigid joint 2
 //! against the coupled plant written out here (the 2x2 mass matrix of MODEL.md at
 //! q2 = 0, the other joint's saturated PID at its own amplitude), and bad input.
 
@@ -24,12 +24,10 @@ fn cycles(v: &Value) -> Vec<(f64, f64, bool)> {
         .collect()
 }
 
-#[test]
-fn coupled_flexible_som_case_and_the_model_field() {
-    let base = [
+/// `jointdf predict` of the flexible joint under the SOM-VSC in the study's box, JSON.
+fn flexible_som<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec![
         "predict",
-        "--joint",
-        "2",
         "--plant",
         "flexible",
         "--controller",
@@ -44,6 +42,13 @@ fn coupled_flexible_som_case_and_the_model_field() {
         "2000",
         "--json",
     ];
+    v.extend_from_slice(extra);
+    v
+}
+
+#[test]
+fn coupled_flexible_som_case_and_the_model_field() {
+    let base = flexible_som(&["--joint", "2"]);
     let dec = json(&base);
     assert_eq!(dec["model"], "decoupled");
     assert!(
@@ -51,24 +56,45 @@ fn coupled_flexible_som_case_and_the_model_field() {
             .iter()
             .any(|c| (c.0 - 107.8).abs() < 1.0 && c.2)
     );
-    let mut args = base.to_vec();
+    let mut args = base.clone();
     args.extend(["--coupled", "--comm-step", "1e-3"]);
     let cpl = json(&args);
     assert_eq!(cpl["model"], "coupled");
     assert_eq!(cpl["comm_step"].as_f64(), Some(1e-3));
-    assert_eq!(cpl["other_controller"], cpl["controller"]);
-    // The co-simulation's 173.1 rad/s, within 10 %.
+    // The study's other joint: the FOM-VSC at the Fig. 5 gains (not the SOM under test).
+    assert_eq!(cpl["other_controller"]["Vsc"]["order"], "First");
+    assert_eq!(cpl["controller"]["Vsc"]["order"], "Second");
+    // The co-simulation's 173.1 rad/s and 7.4e-4 rad, within 10 % and 30 %.
     assert!(
         cycles(&cpl)
             .iter()
-            .any(|c| c.2 && (c.0 / 173.1 - 1.0).abs() < 0.1),
+            .any(|c| c.2 && (c.0 / 173.1 - 1.0).abs() < 0.1 && (c.1 / 7.4e-4 - 1.0).abs() < 0.3),
         "{:?}",
         cycles(&cpl)
     );
-    // Continuous time: the coupled loop is linearly stable, no cycle.
-    let mut args = base.to_vec();
-    args.push("--coupled");
+    // With the SOM-VSC on the other joint as well, the coupled loop is stable: no cycle.
+    let mut args = base.clone();
+    args.extend(["--coupled", "--other-same"]);
     assert!(cycles(&json(&args)).is_empty());
+}
+
+#[test]
+fn coupled_flexible_som_joint1_keeps_its_cycle() {
+    // The study's j1-flexible-som-vsc-coupled, co-simulated at 89.6 rad/s, 1.86e-4 rad.
+    let v = json(&flexible_som(&[
+        "--joint",
+        "1",
+        "--coupled",
+        "--comm-step",
+        "1e-3",
+    ]));
+    assert!(
+        cycles(&v)
+            .iter()
+            .any(|c| c.2 && (c.0 / 89.6 - 1.0).abs() < 0.1 && (c.1 / 1.86e-4 - 1.0).abs() < 0.3),
+        "{:?}",
+        cycles(&v)
+    );
 }
 
 #[test]
@@ -89,6 +115,7 @@ fn coupled_rigid_pid_cycle_is_on_the_coupled_plant() {
         "--Kd",
         "2",
         "--coupled",
+        "--other-same",
         "--json",
     ]);
     let preds = v["prediction"].as_array().unwrap();
@@ -173,6 +200,7 @@ fn coupled_refusals() {
             "/tmp/x.svg",
         ][..],
         &["predict", "--plant", "flexible", "--comm-step", "1e-3"][..],
+        &["predict", "--plant", "flexible", "--other-same"][..],
         &[
             "predict",
             "--plant",

@@ -10,9 +10,10 @@
 //! ```
 //!
 //! `--coupled`: the joint on the coupled arm linearized at the references 0, the other
-//! joint rigid and regulated by the same controller (the study's coupled cases), its
-//! loop closed ([`jointdf_df::coupled`]); `--comm-step H` holds both torques over
-//! communication steps of H seconds, as a co-simulation does. The JSON says which
+//! joint rigid and regulated as in the study's coupled cases (the FOM-VSC at the Fig. 5
+//! gains under a VSC, the default PID under a PID; `--other-same`: the same controller
+//! as the joint under test), its loop closed ([`jointdf_df::coupled`]); `--comm-step H`
+//! holds both torques over communication steps of H seconds, as a co-simulation does. The JSON says which
 //! plant model was used: `"model": "decoupled"` or `"coupled"`.
 //!
 //! Plant and controller parameters as in `jointdf df` (FMU names). Each predicted limit
@@ -30,6 +31,7 @@ use jointdf_df::{
     Bounds, Complex, ControllerDf, PlantDf, Prediction, SolveOptions, predict_coupled_with,
     predict_with,
 };
+use jointdf_physics::controllers::{PidParams, VscParams};
 use serde::Serialize;
 
 use crate::Failure;
@@ -75,7 +77,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE.svg")]
     pub svg: Option<PathBuf>,
     /// Predict on the coupled arm (linearized at the references 0), the other joint rigid
-    /// and regulated by the same controller, its loop closed; default: the decoupled joint
+    /// and regulated as in the study (see --other-same), its loop closed; default: the
+    /// decoupled joint
     #[arg(long)]
     pub coupled: bool,
     /// With --coupled: the torques held over communication steps of H seconds (the
@@ -87,6 +90,21 @@ pub struct Args {
         allow_negative_numbers = true
     )]
     pub comm_step: Option<f64>,
+    /// With --coupled: the other joint under the same controller as the joint under test
+    /// (default: as in the study, the FOM-VSC for a VSC, the default PID for a PID)
+    #[arg(long, requires = "coupled")]
+    pub other_same: bool,
+}
+
+/// The other joint's controller of a coupled prediction: as in the study's coupled cases
+/// (study/cases.rs, `Case::other_controller`), or `controller` itself with `same`.
+fn other_controller(controller: &ControllerDf, same: bool) -> ControllerDf {
+    match controller {
+        _ if same => controller.clone(),
+        ControllerDf::Vsc(_) => ControllerDf::Vsc(VscParams::default()),
+        ControllerDf::Pid(_) => ControllerDf::Pid(PidParams::default()),
+        ControllerDf::Static(_) => controller.clone(),
+    }
 }
 
 #[derive(Serialize)]
@@ -163,7 +181,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
         Some(build_coupled_plant(
             &args.plant,
             &args.plant_params,
-            &controller,
+            &other_controller(&controller, args.other_same),
             step,
         )?)
     } else {
@@ -200,7 +218,10 @@ pub fn run(args: Args) -> Result<(), Failure> {
         if args.coupled {
             println!(
                 "# coupled arm, linearized at the references 0: the other joint rigid under \
-                 the same controller, its loop closed; torques held over {} s",
+                 {}, its loop closed; torques held over {} s",
+                coupled
+                    .as_ref()
+                    .map_or(String::new(), |c| describe_controller(c.other())),
                 fmt_num(step)
             );
         } else {

@@ -225,6 +225,21 @@ impl Case {
             .map_err(|e| format!("{}: {e}", self.id))
     }
 
+    /// The other joint's controller (rigid joint, regulated at 0): the default PID for
+    /// a PID case, else the FOM-VSC. One description for the co-simulation's scenario and
+    /// the coupled prediction.
+    pub(super) fn other_controller(&self) -> Controller {
+        match self.controller {
+            Controller::Pid { .. } => Controller::Pid {
+                kp: PidParams::default().kp,
+                ki: PidParams::default().ki,
+                kd: PidParams::default().kd,
+                tau_max: PidParams::default().tau_max,
+            },
+            _ => Controller::fom(),
+        }
+    }
+
     pub(super) fn scenario(&self, fmu_dir: &Path) -> Scenario {
         let robot: BTreeMap<String, Value> = self
             .robot_table()
@@ -233,16 +248,7 @@ impl Case {
             .collect();
         let j = self.joint;
         let under_test = self.controller.joint();
-        let other = match self.controller {
-            Controller::Pid { .. } => Controller::Pid {
-                kp: PidParams::default().kp,
-                ki: PidParams::default().ki,
-                kd: PidParams::default().kd,
-                tau_max: PidParams::default().tau_max,
-            }
-            .joint(),
-            _ => Controller::fom().joint(),
-        };
+        let other = self.other_controller().joint();
         let joints = if j == 1 {
             [under_test, other]
         } else {
@@ -309,6 +315,11 @@ pub fn cases(quick: bool) -> Vec<Case> {
                 }
             }
         }
+    }
+    // The quick study keeps one coupled case: the flexible joint 2 under the SOM-VSC,
+    // whose coupled prediction differs most from the decoupled one (issue 17).
+    if quick {
+        add("base", 2, Plant::Flexible, Controller::som(), false);
     }
     // Friction with PID: a linearly stable and an unstable tuning (Ki J > (Kd + B) Kp,
     // J = 9 for joint 2), and the stable one with stiction.
