@@ -121,6 +121,30 @@ fn quick_study_reproduces_what_the_physics_guarantees() {
             }
         }
     }
+    // Both predictions of the coupled case: the decoupled one unchanged in `prediction`,
+    // the coupled one (with the co-simulation's 1 ms hold) in `prediction_coupled`, the
+    // one judged; it matches the simulated cycle within 10 % / 30 %.
+    let coupled = cases
+        .iter()
+        .find(|c| c["id"] == "j2-flexible-som-vsc-coupled")
+        .expect("the coupled flexible SOM case");
+    assert_eq!(coupled["judged_on"], "coupled");
+    let pc = &coupled["prediction_coupled"];
+    assert_eq!(pc["model"]["hold_modelled"], true);
+    assert_eq!(pc["model"]["other_controller"], "FOM-VSC");
+    assert!(pc["cycles"].as_array().unwrap().iter().all(|p| {
+        ["amplitude", "frequency", "stable"]
+            .iter()
+            .all(|k| !p[*k].is_null())
+    }));
+    let ag = &coupled["agreement_coupled"];
+    assert_eq!(coupled["simulation"]["class"], "limit_cycle");
+    assert!(ag["frequency_error"].as_f64().unwrap().abs() < 0.1, "{ag}");
+    assert!(ag["amplitude_error"].as_f64().unwrap().abs() < 0.3, "{ag}");
+    assert!(report.contains("overlay-j2-flexible-som-vsc-coupled.svg"));
+    for c in cases.iter().filter(|c| c["decoupled"] == true) {
+        assert!(c["prediction_coupled"].is_null() && c["judged_on"] == "decoupled");
+    }
     // The claims table is filled from the cases.
     let claims = r["claims"].as_array().expect("claims");
     assert_eq!(claims.len(), 5);

@@ -90,6 +90,14 @@ pub struct CaseResult {
     pub exact_orbit: Option<orbits::ExactOrbit>,
     pub exact_orbit_note: Option<String>,
     pub agreement: Agreement,
+    /// A coupled case's prediction on the coupled arm (`None` for a decoupled case), and
+    /// its agreement with the co-simulation.
+    pub prediction_coupled: Option<predictions::CoupledPrediction>,
+    pub agreement_coupled: Option<Agreement>,
+    /// Which prediction the claims and the headline agreement use: "coupled" for a
+    /// coupled case (the physics of the arm and the co-simulation's sampling, the loop
+    /// that is judged), "decoupled" otherwise (see [`CaseResult::judged`]).
+    pub judged_on: &'static str,
     pub seconds: f64,
 }
 
@@ -97,6 +105,15 @@ impl CaseResult {
     /// Whether the case belongs to part `group` of the study.
     pub fn in_group(&self, group: &str) -> bool {
         self.groups.contains(&group)
+    }
+
+    /// The prediction the claims and the headline agreement use, and its agreement: the
+    /// coupled one for a coupled case that has it, else the decoupled (the paper's).
+    pub fn judged(&self) -> (&[Prediction], &Agreement) {
+        match (&self.prediction_coupled, &self.agreement_coupled) {
+            (Some(p), Some(a)) => (&p.cycles, a),
+            _ => (&self.prediction, &self.agreement),
+        }
     }
 }
 
@@ -129,6 +146,7 @@ fn run_case(
     fmus: &Fmus,
     case: &Case,
     predicted: &BTreeMap<String, Result<Vec<Prediction>, String>>,
+    quick: bool,
 ) -> Result<CaseResult, String> {
     let t0 = Instant::now();
     let (prediction, prediction_error) = match &predicted[&prediction_key(case)] {
@@ -137,6 +155,10 @@ fn run_case(
     };
     let simulation = cosim::simulate(fmus, case).map_err(|e| format!("case {}: {e}", case.id))?;
     let agreement = judge::compare(case, &prediction, &simulation);
+    let prediction_coupled = predictions::predict_coupled_case(case, quick);
+    let agreement_coupled = prediction_coupled
+        .as_ref()
+        .map(|p| judge::compare_coupled(&p.cycles, &simulation));
     let (exact_orbit, exact_orbit_note) = orbits::for_case(case, &simulation);
     Ok(CaseResult {
         id: case.id.clone(),
@@ -154,6 +176,13 @@ fn run_case(
         exact_orbit,
         exact_orbit_note,
         agreement,
+        judged_on: if agreement_coupled.is_some() {
+            "coupled"
+        } else {
+            "decoupled"
+        },
+        prediction_coupled,
+        agreement_coupled,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
@@ -198,7 +227,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let results: Vec<Result<CaseResult, String>> = list
         .par_iter()
         .map(|c| {
-            let r = run_case(&fmus, c, &predicted);
+            let r = run_case(&fmus, c, &predicted, args.quick);
             bar.inc(1);
             r
         })

@@ -327,11 +327,15 @@ pub fn write_all(dir: &Path, results: &Results, quick: bool) -> Result<Figures, 
             charts::overlay_chart(&c.id, &sub, &vsc_curves(order, quick)?, np, &markers),
         )?;
     }
+    coupled_overlays(&mut out, results)?;
     // Predicted against simulated amplitude and frequency.
     let matched: Vec<_> = results
         .cases
         .iter()
-        .filter_map(|c| c.agreement.matched.map(|i| (c, &c.prediction[i])))
+        .filter_map(|c| {
+            let (p, a) = c.judged();
+            a.matched.map(|i| (c, &p[i]))
+        })
         .collect();
     for (quantity, unit, get) in [
         (
@@ -462,4 +466,69 @@ pub fn write_all(dir: &Path, results: &Results, quick: bool) -> Result<Figures, 
         }
     }
     Ok(out.figs)
+}
+
+/// The overlays of the coupled cases that carry both plants' `-1/N_p` in results.json
+/// (`prediction_coupled.curves`: rigid and flexible joints under a VSC): `N_c`, the
+/// decoupled and the coupled `-1/N_p`, and both predictions' intersections.
+fn coupled_overlays(out: &mut Out<'_>, results: &Results) -> Result<(), String> {
+    for c in results.cases.iter().filter(|c| c.plant == Plant::Flexible) {
+        let (Controller::Vsc { .. }, Some(pc)) = (&c.controller, &c.prediction_coupled) else {
+            continue;
+        };
+        let Some(curves) = &pc.curves else {
+            continue;
+        };
+        let np = [
+            ComplexCurve {
+                label: "−1/N_p, decoupled joint".into(),
+                points: curves.decoupled.clone(),
+            },
+            ComplexCurve {
+                label: format!(
+                    "−1/N_p, coupled arm (other loop closed, hold {} s), a = {:.3e} rad",
+                    pc.model.communication_step, curves.amplitude
+                ),
+                points: curves.coupled.clone(),
+            },
+        ];
+        // N_c over the same frequencies, at the predicted amplitudes (both models).
+        let mut amps: Vec<f64> = c
+            .prediction
+            .iter()
+            .chain(&pc.cycles)
+            .map(|p| p.amplitude)
+            .collect();
+        if amps.is_empty() {
+            amps.push(curves.amplitude);
+        }
+        amps.sort_by(f64::total_cmp);
+        amps.dedup_by(|a, b| (*a / *b).ln().abs() < 0.05);
+        let nc = charts::controller_curves(
+            &controller_map(&c.controller.df()?, &amps, &curves.frequency),
+            Family::OverFrequency,
+        );
+        let mut markers = Vec::new();
+        for (which, preds) in [("decoupled", &c.prediction), ("coupled", &pc.cycles)] {
+            markers.extend(charts::prediction_markers(preds).into_iter().map(|mut m| {
+                m.label = format!("{which}, {}", m.label);
+                m
+            }));
+        }
+        let sub = format!(
+            "w from {:.0} to {:.0} rad/s; predicted: {} decoupled, {} coupled; simulated: {}",
+            curves.frequency.first().copied().unwrap_or(f64::NAN),
+            curves.frequency.last().copied().unwrap_or(f64::NAN),
+            c.prediction.len(),
+            pc.cycles.len(),
+            c.simulation.class.as_str()
+        );
+        out.put(
+            false,
+            &format!("overlay-{}.svg", c.id),
+            &format!("N_c and -1/N_p of both plant models, {}", c.id),
+            charts::overlay_chart(&c.id, &sub, &nc, &np, &markers),
+        )?;
+    }
+    Ok(())
 }

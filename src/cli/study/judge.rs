@@ -7,7 +7,19 @@ use jointdf_df::Prediction;
 
 use super::{Agreement, Case, Simulation};
 
+/// The decoupled prediction of a case against its co-simulation.
 pub(super) fn compare(case: &Case, prediction: &[Prediction], sim: &Simulation) -> Agreement {
+    agreement(prediction, sim, !case.decoupled)
+}
+
+/// A coupled case's coupled prediction against its co-simulation.
+pub(super) fn compare_coupled(prediction: &[Prediction], sim: &Simulation) -> Agreement {
+    agreement(prediction, sim, false)
+}
+
+/// `inertia_mismatch`: the prediction's plant uses the decoupled diagonal inertia on a
+/// coupled arm (a cause to name when the frequency misses).
+fn agreement(prediction: &[Prediction], sim: &Simulation, inertia_mismatch: bool) -> Agreement {
     let stable: Vec<(usize, &Prediction)> = prediction
         .iter()
         .enumerate()
@@ -40,7 +52,7 @@ pub(super) fn compare(case: &Case, prediction: &[Prediction], sim: &Simulation) 
         a.matched = Some(*i);
         if fe.abs() > 0.1 {
             let mut why = Vec::new();
-            if !case.decoupled {
+            if inertia_mismatch {
                 why.push("coupled arm: the DF uses the decoupled diagonal inertia".to_owned());
             }
             if p.distortion > 0.1 {

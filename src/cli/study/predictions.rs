@@ -1,6 +1,11 @@
-//! Stage 2 of the study: the DF predictions of each case's decoupled joint.
+//! Stage 2 of the study: the DF predictions of each case's decoupled joint, and of a
+//! coupled case's joint on the coupled arm (issue 17).
 
-use jointdf_df::{Bounds, ControllerDf, PlantDf, Prediction, SolveOptions};
+use jointdf_df::{
+    Bounds, Complex, ControllerDf, CoupledPlant, PlantDf, Prediction, SolveOptions, logspace,
+    predict_coupled_with,
+};
+use serde::Serialize;
 
 use super::cases::Case;
 
@@ -49,4 +54,132 @@ pub(crate) fn predict_plant(
 /// controller (not the coupling, not the run length).
 pub(super) fn prediction_key(case: &Case) -> String {
     format!("{}|{:?}|{:?}", case.joint, case.plant, case.controller)
+}
+
+/// The plant model of a coupled prediction, as results.json records it.
+#[derive(Clone, Debug, Serialize)]
+pub struct CoupledModel {
+    /// Always "coupled": the arm linearized at the operating point, the other joint's
+    /// loop closed by its controller (jointdf-df's `coupled` module).
+    pub model: &'static str,
+    /// The operating point (the references) [rad].
+    pub operating_point: [f64; 2],
+    /// The other joint's controller ("FOM-VSC", "PID"), rigid joint, its DF at the
+    /// amplitude the coupling gives it.
+    pub other_controller: String,
+    /// Whether the co-simulation's zero-order hold of the torques is modelled.
+    pub hold_modelled: bool,
+    /// Its communication step [s] (0: continuous time).
+    pub communication_step: f64,
+}
+
+/// A coupled case's prediction on the coupled arm (next to the decoupled `prediction`).
+#[derive(Clone, Debug, Serialize)]
+pub struct CoupledPrediction {
+    pub model: CoupledModel,
+    /// The predicted limit cycles (INTERFACE.md's keys `amplitude`, `frequency`, `stable`).
+    pub cycles: Vec<Prediction>,
+    pub error: Option<String>,
+    /// `-1/N_p` of both plant models over the frequency, for the overlay figure (joints
+    /// with a closed-form DF only: rigid, flexible).
+    pub curves: Option<PlantCurves>,
+}
+
+/// `-1/N_p(w)` of the decoupled and the coupled plant at one link amplitude.
+#[derive(Clone, Debug, Serialize)]
+pub struct PlantCurves {
+    /// The amplitude of the coupled curve (its other joint's saturation depends on it):
+    /// the first stable coupled cycle's, else the first cycle's, else the box's smallest.
+    pub amplitude: f64,
+    pub frequency: Vec<f64>,
+    pub decoupled: Vec<Complex>,
+    pub coupled: Vec<Complex>,
+}
+
+fn plant_curves(
+    plant: &CoupledPlant,
+    decoupled: &PlantDf,
+    cycles: &[Prediction],
+    a_min: f64,
+) -> Option<PlantCurves> {
+    if decoupled.is_numerical() {
+        return None;
+    }
+    let amplitude = cycles
+        .iter()
+        .find(|p| p.stable)
+        .or(cycles.first())
+        .map_or(a_min, |p| p.amplitude);
+    let (lo, hi) = match decoupled {
+        PlantDf::Flexible { .. } => (10.0, 1000.0),
+        _ => (0.3, 100.0),
+    };
+    let mut frequency = logspace(lo, hi, 80);
+    frequency.extend(cycles.iter().map(|p| p.frequency));
+    frequency.sort_by(f64::total_cmp);
+    let nan = Complex::new(f64::NAN, f64::NAN);
+    let neg_inv = |g: Complex| -g.inv();
+    Some(PlantCurves {
+        amplitude,
+        decoupled: frequency
+            .iter()
+            .map(|&w| {
+                decoupled
+                    .at_amplitude(amplitude, w)
+                    .ok()
+                    .and_then(|p| p.neg_inv)
+                    .unwrap_or(nan)
+            })
+            .collect(),
+        coupled: frequency
+            .iter()
+            .map(|&w| {
+                plant
+                    .plant_at(amplitude, w)
+                    .map_or(nan, |(g, _)| neg_inv(g))
+            })
+            .collect(),
+        frequency,
+    })
+}
+
+/// The coupled prediction of a coupled case: the joint under test on the coupled arm at
+/// the references 0, the other joint's controller as in the co-simulation, both torques
+/// held over the case's communication step (the co-simulation's sampling is part of the
+/// loop that is judged). `None` for a decoupled case.
+pub(super) fn predict_coupled_case(case: &Case, quick: bool) -> Option<CoupledPrediction> {
+    if case.decoupled {
+        return None;
+    }
+    let other = case.other_controller();
+    let model = CoupledModel {
+        model: "coupled",
+        operating_point: [0.0, 0.0],
+        other_controller: other.label(),
+        hold_modelled: case.step > 0.0,
+        communication_step: case.step,
+    };
+    let run = || -> Result<(Vec<Prediction>, Option<PlantCurves>), String> {
+        let p = case.robot_params()?;
+        let plant = CoupledPlant::new(&p, case.joint - 1, model.operating_point, other.df()?)
+            .map_err(|e| e.to_string())?
+            .with_communication_step(case.step);
+        let decoupled = plant.decoupled().map_err(|e| e.to_string())?;
+        let options = solve_options(quick || decoupled.is_numerical());
+        let bounds = bounds_for(&decoupled);
+        let cycles = predict_coupled_with(&case.controller.df()?, &plant, bounds, &options)
+            .map_err(|e| e.to_string())?;
+        let curves = plant_curves(&plant, &decoupled, &cycles, bounds.a_min);
+        Ok((cycles, curves))
+    };
+    let ((cycles, curves), error) = match run() {
+        Ok(c) => (c, None),
+        Err(e) => ((Vec::new(), None), Some(e)),
+    };
+    Some(CoupledPrediction {
+        model,
+        cycles,
+        error,
+        curves,
+    })
 }

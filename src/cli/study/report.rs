@@ -21,8 +21,9 @@ pub struct Claim {
     pub cases: Vec<String>,
 }
 
+/// Whether the judged prediction (`CaseResult::judged`) has a stable limit cycle.
 fn stable_lc(c: &CaseResult) -> bool {
-    c.prediction.iter().any(|p| p.stable)
+    c.judged().0.iter().any(|p| p.stable)
 }
 
 fn sim(c: &CaseResult) -> Class {
@@ -77,7 +78,10 @@ fn claim1(cases: &[CaseResult]) -> Claim {
 }
 
 fn claim2(cases: &[CaseResult]) -> Claim {
-    let pid: Vec<&CaseResult> = cases.iter().filter(|c| c.in_group("friction_pid")).collect();
+    let pid: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.in_group("friction_pid"))
+        .collect();
     let mut lines = Vec::new();
     let mut intersects = Vec::new();
     for c in &pid {
@@ -87,7 +91,7 @@ fn claim2(cases: &[CaseResult]) -> Claim {
         let Plant::Friction { fs } = c.plant else {
             continue;
         };
-        let any = !c.prediction.is_empty();
+        let any = !c.judged().0.is_empty();
         intersects.push(any);
         // The joint's decoupled inertia and viscous friction, from the case's parameters.
         let (j, b) = (
@@ -115,7 +119,7 @@ fn claim2(cases: &[CaseResult]) -> Claim {
         lines.push(format!(
             "{} (Kp {kp}, Ki {ki}, Kd {kd}, Fs {fs}; {linear}): {} intersection(s){}, simulation {}",
             c.id,
-            c.prediction.len(),
+            c.judged().0.len(),
             if stable_lc(c) { ", a stable one" } else { "" },
             sim(c).as_str()
         ));
@@ -141,7 +145,10 @@ fn claim2(cases: &[CaseResult]) -> Claim {
 }
 
 fn claim3(cases: &[CaseResult]) -> Claim {
-    let bl: Vec<&CaseResult> = cases.iter().filter(|c| c.in_group("backlash_eps")).collect();
+    let bl: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.in_group("backlash_eps"))
+        .collect();
     let mut rows = Vec::new();
     for ord in [1, 2] {
         let mut pts: Vec<&&CaseResult> = bl.iter().filter(|c| order(c) == ord).collect();
@@ -262,27 +269,25 @@ fn claim4(cases: &[CaseResult], maps: &[GainMap]) -> Claim {
 fn claim5(cases: &[CaseResult]) -> Claim {
     let matched: Vec<&CaseResult> = cases
         .iter()
-        .filter(|c| c.agreement.frequency_error.is_some())
+        .filter(|c| c.judged().1.frequency_error.is_some())
         .collect();
     let fe = median(
         matched
             .iter()
-            .filter_map(|c| c.agreement.frequency_error.map(f64::abs))
+            .filter_map(|c| c.judged().1.frequency_error.map(f64::abs))
             .collect(),
     );
     let ae = median(
         matched
             .iter()
-            .filter_map(|c| c.agreement.amplitude_error.map(f64::abs))
+            .filter_map(|c| c.judged().1.amplitude_error.map(f64::abs))
             .collect(),
     );
     let facts: Vec<(f64, f64)> = matched
         .iter()
         .filter_map(|c| {
-            Some((
-                c.agreement.frequency_error?.abs(),
-                c.agreement.amplitude_error?.abs(),
-            ))
+            let a = c.judged().1;
+            Some((a.frequency_error?.abs(), a.amplitude_error?.abs()))
         })
         .collect();
     let verdict = decide::claim5(&facts).as_str();
@@ -351,7 +356,7 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
         }
     );
     let n = r.cases.len();
-    let agree = r.cases.iter().filter(|c| c.agreement.class_agrees).count();
+    let agree = r.cases.iter().filter(|c| c.judged().1.class_agrees).count();
     let _ = writeln!(
         s,
         "{n} cases, {agree} where the predicted class matches the simulated one; study time {:.1} s.\n",
@@ -377,12 +382,12 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
     let outside: Vec<&CaseResult> = r
         .cases
         .iter()
-        .filter(|c| c.agreement.frequency_error.is_some_and(|e| e.abs() > 0.1))
+        .filter(|c| c.judged().1.frequency_error.is_some_and(|e| e.abs() > 0.1))
         .collect();
     let matched = r
         .cases
         .iter()
-        .filter(|c| c.agreement.frequency_error.is_some())
+        .filter(|c| c.judged().1.frequency_error.is_some())
         .count();
     let _ = writeln!(
         s,
@@ -395,14 +400,14 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             s,
             "- `{}`: frequency error {}; {}",
             c.id,
-            pct(c.agreement.frequency_error),
-            c.agreement.note.clone().unwrap_or_default()
+            pct(c.judged().1.frequency_error),
+            c.judged().1.note.clone().unwrap_or_default()
         );
     }
     let mism: Vec<&CaseResult> = r
         .cases
         .iter()
-        .filter(|c| !c.agreement.class_agrees)
+        .filter(|c| !c.judged().1.class_agrees)
         .collect();
     let _ = writeln!(
         s,
@@ -414,31 +419,21 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             s,
             "- `{}`: predicted {}, simulated {}{}",
             c.id,
-            c.agreement.predicted_class,
+            c.judged().1.predicted_class,
             c.simulation.regime.as_str(),
             c.prediction_error
                 .as_ref()
                 .map_or(String::new(), |e| format!(" (prediction failed: {e})"))
         );
     }
-    let _ = writeln!(s, "\n## All cases\n");
+    s.push('\n');
+    s.push_str(&coupled_section(r));
+    let _ = writeln!(s, "## All cases\n");
     let _ = writeln!(
         s,
         "| case | predicted limit cycles (a [rad], w [rad/s], stable) | exact orbit, continuous loop (a, w, max abs multiplier) | simulated | a_sim [rad] | w_sim [rad/s] | offset [rad] | w error | a error |\n|---|---|---|---|---|---|---|---|---|"
     );
     for c in &r.cases {
-        let preds: Vec<String> = c
-            .prediction
-            .iter()
-            .map(|p| {
-                format!(
-                    "{} / {} / {}",
-                    g(p.amplitude),
-                    g(p.frequency),
-                    if p.stable { "stable" } else { "unstable" }
-                )
-            })
-            .collect();
         let sm = &c.simulation;
         let orbit = match (&c.exact_orbit, &c.exact_orbit_note) {
             (Some(o), _) => format!(
@@ -455,11 +450,7 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             s,
             "| `{}` | {} | {} | {} | {} | {} | {} | {} | {} |",
             c.id,
-            if preds.is_empty() {
-                "none".into()
-            } else {
-                preds.join("; ")
-            },
+            prediction_cell(c),
             orbit,
             sm.regime.as_str(),
             if sm.class == Class::LimitCycle {
@@ -477,8 +468,8 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             } else {
                 String::new()
             },
-            pct(c.agreement.frequency_error),
-            pct(c.agreement.amplitude_error)
+            pct(c.judged().1.frequency_error),
+            pct(c.judged().1.amplitude_error)
         );
     }
     let _ = writeln!(s);
@@ -501,5 +492,118 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
          irregular, no frequency).\n- `results.json` holds every number of \
          this report."
     );
+    s
+}
+
+/// Predicted cycles as "a / w / stable; ...", or "none".
+fn cycles_text(preds: &[jointdf_df::Prediction]) -> String {
+    if preds.is_empty() {
+        return "none".into();
+    }
+    let v: Vec<String> = preds
+        .iter()
+        .map(|p| {
+            format!(
+                "{} / {} / {}",
+                g(p.amplitude),
+                g(p.frequency),
+                if p.stable { "stable" } else { "unstable" }
+            )
+        })
+        .collect();
+    v.join("; ")
+}
+
+/// The case table's prediction cell: the decoupled prediction, and for a coupled case
+/// also the coupled one, the judged one in bold.
+fn prediction_cell(c: &CaseResult) -> String {
+    let Some(pc) = &c.prediction_coupled else {
+        return cycles_text(&c.prediction);
+    };
+    let bold = |judged: bool, t: String| if judged { format!("**{t}**") } else { t };
+    format!(
+        "decoupled: {}<br>{}",
+        bold(c.judged_on == "decoupled", cycles_text(&c.prediction)),
+        bold(
+            c.judged_on == "coupled",
+            format!(
+                "coupled{}: {}",
+                hold_text(&pc.model),
+                cycles_text(&pc.cycles)
+            )
+        )
+    )
+}
+
+fn hold_text(m: &super::predictions::CoupledModel) -> String {
+    if m.hold_modelled {
+        format!(" ({} ms hold)", g(1e3 * m.communication_step))
+    } else {
+        String::new()
+    }
+}
+
+/// The section on the coupled cases: both predictions against the co-simulation, and
+/// which one the claims use.
+pub fn coupled_section(r: &Results) -> String {
+    let mut s = String::new();
+    let coupled: Vec<&CaseResult> = r
+        .cases
+        .iter()
+        .filter(|c| c.prediction_coupled.is_some())
+        .collect();
+    if coupled.is_empty() {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "## Coupled cases: the decoupled and the coupled prediction
+"
+    );
+    let _ = writeln!(
+        s,
+        "Each coupled case is predicted twice: with the decoupled joint (the paper's DF, `prediction`) \
+         and on the coupled arm (`prediction_coupled`: the arm linearized at the references, the other \
+         joint's loop closed by its controller's DF, both torques held over the communication step). \
+         **The claims and the headline agreement use the coupled prediction for these cases**: it is \
+         the physics of the arm that is co-simulated, and the co-simulation's sampling (the 1 ms \
+         zero-order hold of the torques) is part of the loop being judged; the decoupled prediction is \
+         the paper's approximation and is kept for comparison.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| case | simulated (a, w) | decoupled prediction | w / a error | coupled prediction | w / a error |\n|---|---|---|---|---|---|"
+    );
+    for c in coupled {
+        let Some(pc) = &c.prediction_coupled else {
+            continue;
+        };
+        let sm = &c.simulation;
+        let err = |a: &super::Agreement| match (a.frequency_error, a.amplitude_error) {
+            (Some(f), Some(e)) => format!("{} / {}", pct(Some(f)), pct(Some(e))),
+            _ => format!(
+                "class {}",
+                if a.class_agrees { "agrees" } else { "differs" }
+            ),
+        };
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {} | {} | {}{} | {} |",
+            c.id,
+            if sm.class == Class::LimitCycle {
+                format!("{} / {}", g(sm.amplitude), g(sm.frequency))
+            } else {
+                sm.regime.as_str().to_string()
+            },
+            cycles_text(&c.prediction),
+            err(&c.agreement),
+            cycles_text(&pc.cycles),
+            pc.error
+                .as_ref()
+                .map_or(String::new(), |e| format!(" (failed: {e})")),
+            c.agreement_coupled.as_ref().map_or(String::new(), err),
+        );
+    }
+    let _ = writeln!(s);
     s
 }
