@@ -31,6 +31,7 @@ pub mod map;
 pub mod nonlinearity;
 pub mod plant;
 pub mod predict;
+pub mod rattle;
 
 pub use complex::Complex;
 pub use controller::ControllerDf;

@@ -1,0 +1,88 @@
+//! The periodic-impact (rattle) orbits of the study's backlash cases under the VSCs
+//! (issue 17), next to the co-simulated cycles of `jointdf study` (results.json).
+//! `cargo run --release -p jointdf-df --example rattle`.
+
+use jointdf_df::ControllerDf;
+use jointdf_df::CoupledPlant;
+use jointdf_df::plant::{link_inertia, motor_inertia};
+use jointdf_df::rattle::{RattleJoint, rattles};
+use jointdf_physics::controllers::{SurfaceOrder, VscParams};
+use jointdf_physics::robot::{JointModel, RobotParams};
+
+fn main() {
+    println!("case | link inertia | rattle orbits (a, peak, w, impacts/s, stable, max multiplier)");
+    for (joint, coupled) in [(1usize, false), (0, false), (1, true), (0, true)] {
+        let eps_list: &[f64] = if coupled {
+            &[0.8]
+        } else {
+            &[0.2, 0.5, 0.8, 0.95, 1.0]
+        };
+        for &eps in eps_list {
+            for order in [SurfaceOrder::First, SurfaceOrder::Second] {
+                let vsc = VscParams {
+                    order,
+                    ..VscParams::default()
+                };
+                let mut p = RobotParams {
+                    decoupled: !coupled,
+                    ..RobotParams::default()
+                };
+                p.joints[joint].model = JointModel::Backlash;
+                p.joints[joint].eps = eps;
+                let mut j = RattleJoint {
+                    jm: motor_inertia(&p, joint),
+                    jl: link_inertia(&p, joint),
+                    h: p.joints[joint].h,
+                    eps,
+                };
+                let find =
+                    |j: &RattleJoint| rattles(j, &vsc, (1e-2 * j.h, 5.0 * j.h), (1.0, 400.0));
+                let mut found = find(&j);
+                if coupled {
+                    // The link inertia seen through the coupling at the orbit's frequency
+                    // (the other joint rigid under the FOM-VSC), one fixed-point pass.
+                    let cp = CoupledPlant::new(
+                        &p,
+                        joint,
+                        [0.0, 0.0],
+                        ControllerDf::Vsc(VscParams::default()),
+                    )
+                    .expect("coupled plant");
+                    let w = found.first().map_or(60.0, |r| r.frequency);
+                    j.jl = cp.link_inertia_seen(w);
+                    found = find(&j);
+                }
+                let text: Vec<String> = found
+                    .iter()
+                    .map(|r| {
+                        format!(
+                            "{:.3e}, {:.3e}, {:.2}, {:.1}, {}, {:.3}",
+                            r.amplitude,
+                            r.peak,
+                            r.frequency,
+                            r.impacts_per_second,
+                            r.stable,
+                            r.max_multiplier
+                        )
+                    })
+                    .collect();
+                println!(
+                    "j{}-backlash-eps{eps}-{}-vsc-{} | {:.3} | {}",
+                    joint + 1,
+                    if order == SurfaceOrder::First {
+                        "fom"
+                    } else {
+                        "som"
+                    },
+                    if coupled { "coupled" } else { "decoupled" },
+                    j.jl,
+                    if text.is_empty() {
+                        "none".into()
+                    } else {
+                        text.join("; ")
+                    }
+                );
+            }
+        }
+    }
+}
