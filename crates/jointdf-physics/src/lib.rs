@@ -17,6 +17,6 @@ pub mod ode;
 pub mod robot;
 
 pub use robot::{
-    AdvanceError, JointEvent, JointEventKind, JointMode, JointModel, JointParams, Outputs,
-    ParamError, Robot, RobotParams, SolverParams,
+    AdvanceError, JointEvent, JointEventKind, JointMode, JointModel, JointParams, MeEventUpdate,
+    MeJacobian, Outputs, ParamError, Robot, RobotParams, SolverParams,
 };

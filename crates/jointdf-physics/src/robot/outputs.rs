@@ -100,7 +100,7 @@ impl Robot {
 
 /// The outputs of the arm in the settled hybrid state `hy` for the torques `tau`.
 #[inline]
-fn outputs_of(c: &Consts, hy: &Hybrid, tau: [f64; 2]) -> Outputs {
+pub(super) fn outputs_of(c: &Consts, hy: &Hybrid, tau: [f64; 2]) -> Outputs {
     let d = dynamics(c, &hy.modes, &hy.x, tau);
     Outputs {
         ddq: d.ddq,

@@ -1,0 +1,585 @@
+//! The arm for an FMI 2.0 Model Exchange importer: its continuous state in the layout
+//! of the FMU ([`ME_STATES`] values), the derivatives and the [`ME_EVENT_INDICATORS`]
+//! event indicators with the modes held, the event update (the resets of the crossed
+//! indicators and the settling of the modes), and the directional derivatives.
+//!
+//! # State layout
+//!
+//! `[q1, dq1, qm1, dqm1, q2, dq2, qm2, dqm2]`, the derivatives
+//! `[dq1, ddq1, dqm1, ddqm1, q2, ...]`. For a joint whose motor is locked to its link
+//! (rigid, friction, backlash in contact) the motor states are **slaved**: `qm = q`
+//! (`q + side h/2` in contact), `dqm = dq`, their derivatives the link's, and a value an
+//! importer sets for them is ignored (replaced by the slaved value). A stuck friction
+//! joint's velocity is slaved to 0 in the same way (the stick constraint).
+//!
+//! # Events
+//!
+//! The indicators are the integrator's event functions (`Sys::event_functions`): a
+//! sliding joint's velocity along its direction, a stuck joint's margin `Fs - |hold|`,
+//! the distances to both sides of the play in free play, the contact torque along its
+//! side in contact, 1 otherwise. In a settled state they are all `>= 0`; an event is one
+//! going below 0. [`Robot::me_event_update`] takes the indicators that are `<= 0` at the
+//! current state as the crossed ones (the importer has located the root and stands on
+//! its far side or on it), applies their resets in index order (re-evaluating the
+//! indicators after each, as a reset may move the other joint), then settles the modes
+//! for the current torques with the accumulation rule of Co-Simulation, so an importer
+//! never grinds on a Zeno impact sequence. A reset the state does not confirm (an
+//! indicator at exactly 0 moving away) changes nothing. Impacts are counted as in
+//! [`Robot::advance`].
+
+use super::arm::Robot;
+use super::dynamics::{Sys, dynamics};
+use super::model::{Consts, ID, IDQ, IQ, IW, rows};
+use super::modes::JointMode;
+use super::outputs::{Outputs, outputs_of};
+use crate::ode::MAX_EVENTS;
+use jointdf_util::solve2;
+
+/// Number of continuous states of the Model Exchange view of the arm.
+pub const ME_STATES: usize = 8;
+/// Number of event indicators of the Model Exchange view (two per joint).
+pub const ME_EVENT_INDICATORS: usize = 4;
+
+/// What [`Robot::me_event_update`] (or [`Robot::me_settle`]) did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MeEventUpdate {
+    /// The continuous state was reset (an impact, a stop, a contact closing).
+    pub states_changed: bool,
+    /// A joint changed its mode (the derivatives changed discontinuously).
+    pub modes_changed: bool,
+}
+
+/// Partial derivatives of the Model Exchange derivatives at one state, modes held.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MeJacobian {
+    /// `dx[i][j] = d der(x_i) / d x_j` (the state layout of [`Robot::me_state`]).
+    pub dx: [[f64; ME_STATES]; ME_STATES],
+    /// `dtau[i][k] = d der(x_i) / d tau_k` (the derivatives are affine in the torques).
+    pub dtau: [[f64; 2]; ME_STATES],
+}
+
+/// ME index of joint `i`'s link angle, link velocity, motor angle, motor velocity.
+const fn me(i: usize) -> [usize; 4] {
+    [4 * i, 4 * i + 1, 4 * i + 2, 4 * i + 3]
+}
+
+impl Robot {
+    /// The continuous state in the Model Exchange layout (see the module docs).
+    pub fn me_state(&self) -> [f64; ME_STATES] {
+        let x = &self.hy.x;
+        let mut s = [0.0; ME_STATES];
+        for i in 0..2 {
+            let [q, dq, qm, dqm] = me(i);
+            s[q] = x[IQ + i];
+            s[dq] = x[IDQ + i];
+            // As `Robot::outputs`: the motor angle is offset only for a separate body.
+            s[qm] = if self.params.joints[i].model.has_separate_motor() {
+                x[IQ + i] + x[ID + i]
+            } else {
+                x[IQ + i]
+            };
+            s[dqm] = if self.hy.modes[i].separate() {
+                x[IW + i]
+            } else {
+                x[IDQ + i]
+            };
+        }
+        s
+    }
+
+    /// Sets the continuous state from the Model Exchange layout, the modes held. Slaved
+    /// values are ignored (see the module docs). A motor angle that the current offset
+    /// `qm - q` reproduces keeps that offset bit for bit (so `set(get())` changes
+    /// nothing and a state projected onto a side of the play stays on it). Refused,
+    /// changing nothing, when a value is not finite.
+    pub fn set_me_state(&mut self, s: &[f64; ME_STATES]) -> Result<(), String> {
+        if let Some(k) = s.iter().position(|v| !v.is_finite()) {
+            return Err(format!("continuous state {k} = {} is not finite", s[k]));
+        }
+        let x = &mut self.hy.x;
+        for i in 0..2 {
+            let [q, dq, qm, dqm] = me(i);
+            let mode = self.hy.modes[i];
+            x[IQ + i] = s[q];
+            x[IDQ + i] = if mode == JointMode::Stuck { 0.0 } else { s[dq] };
+            if mode.separate() {
+                if s[q] + x[ID + i] != s[qm] {
+                    x[ID + i] = s[qm] - s[q];
+                }
+                x[IW + i] = s[dqm];
+            } else if mode.contact_side().is_some() {
+                // The gap stays at its side, the motor velocity follows the link's.
+                x[IW + i] = x[IDQ + i];
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets the time (FMI `fmi2SetTime`); refused when not finite.
+    pub fn set_time(&mut self, t: f64) -> Result<(), String> {
+        if !t.is_finite() {
+            return Err(format!("time {t} is not finite"));
+        }
+        self.t = t;
+        Ok(())
+    }
+
+    /// The derivatives of [`me_state`](Self::me_state) at the current state for the
+    /// torques `tau`, the modes held: the same [`dynamics`] as the integrator's right-hand
+    /// side, bit for bit (tested).
+    pub fn me_derivatives(&self, tau: [f64; 2]) -> [f64; ME_STATES] {
+        let c = self.consts();
+        let x = &self.hy.x;
+        let d = dynamics(&c, &self.hy.modes, x, tau);
+        let mut ds = [0.0; ME_STATES];
+        for i in 0..2 {
+            let [q, dq, qm, dqm] = me(i);
+            ds[q] = x[IDQ + i];
+            ds[dq] = d.ddq[i];
+            if self.hy.modes[i].separate() {
+                ds[qm] = x[IW + i];
+                ds[dqm] = d.ddqm[i];
+            } else {
+                ds[qm] = x[IDQ + i];
+                ds[dqm] = d.ddq[i];
+            }
+        }
+        ds
+    }
+
+    /// The event indicators at the current state for the torques `tau`, the modes held
+    /// (see the module docs).
+    pub fn me_event_indicators(&self, tau: [f64; 2]) -> [f64; ME_EVENT_INDICATORS] {
+        let c = self.consts();
+        let mut g = [0.0; MAX_EVENTS];
+        Sys::new(&c, self.hy.modes, tau).event_functions(&self.hy.x, &mut g);
+        [g[0], g[1], g[2], g[3]]
+    }
+
+    /// The outputs at the current state for the torques `tau`, the modes held (in
+    /// Model Exchange `ddq` is the derivative of `dq`; [`outputs`](Self::outputs) settles
+    /// the modes for `tau` first, which the event update does here).
+    pub fn me_outputs(&self, tau: [f64; 2]) -> Outputs {
+        outputs_of(&self.consts(), &self.hy, tau)
+    }
+
+    /// Makes the modes consistent with the state and the torques `tau` (after
+    /// initialization, and at every event update): what [`advance`](Self::advance) does
+    /// at its start. Refused for non-finite torques.
+    pub fn me_settle(&mut self, tau: [f64; 2]) -> Result<MeEventUpdate, String> {
+        self.me_update(tau, false)
+    }
+
+    /// The event update of Model Exchange at the current time and state for the torques
+    /// `tau`: the resets of the crossed indicators (those `<= 0`), then
+    /// [`me_settle`](Self::me_settle) (see the module docs). Refused for non-finite
+    /// torques.
+    pub fn me_event_update(&mut self, tau: [f64; 2]) -> Result<MeEventUpdate, String> {
+        self.me_update(tau, true)
+    }
+
+    fn me_update(&mut self, tau: [f64; 2], events: bool) -> Result<MeEventUpdate, String> {
+        if !tau.iter().all(|v| v.is_finite()) {
+            return Err(format!("the torques {tau:?} are not finite"));
+        }
+        let c = self.consts();
+        let (x0, modes0) = (self.hy.x, self.hy.modes);
+        if events {
+            for k in 0..ME_EVENT_INDICATORS {
+                let mut g = [0.0; MAX_EVENTS];
+                Sys::new(&c, self.hy.modes, tau).event_functions(&self.hy.x, &mut g);
+                if g[k] <= 0.0 {
+                    self.hy.handle_event(&c, k, tau, self.t);
+                }
+            }
+        }
+        self.hy.settle(&c, tau, self.t);
+        // The step cap of a rebound is for the internal integrator; the importer's own
+        // root finding locates the return.
+        self.hy.cap = None;
+        // The solver's memory belongs to the state before the reset.
+        self.solver.invalidate();
+        self.sin_cos_q2 = c.sin_cos_q2;
+        Ok(MeEventUpdate {
+            states_changed: self.hy.x.map(f64::to_bits) != x0.map(f64::to_bits),
+            modes_changed: self.hy.modes != modes0,
+        })
+    }
+
+    /// The partial derivatives of [`me_derivatives`](Self::me_derivatives) with respect
+    /// to the state and the torques, analytic, the modes held: columns of slaved values
+    /// are 0 (they are ignored on set). `d ddq / d tau` is the inverse of the link inertia
+    /// restricted to the joints that are not stuck.
+    pub fn me_jacobian(&self, tau: [f64; 2]) -> MeJacobian {
+        let c = Consts::new(&self.params);
+        let modes = self.hy.modes;
+        let x = &self.hy.x;
+        // Internal columns: x[0..8] then tau[0..2]; rows ddq0, ddq1, ddqm0, ddqm1.
+        let acc = acceleration_partials(&c, &modes, x, tau);
+        let mut jac = MeJacobian::default();
+        for i in 0..2 {
+            let [_, dq, qm, dqm] = me(i);
+            let sep = modes[i].separate();
+            let stuck = modes[i] == JointMode::Stuck;
+            // der(q) = dq; der(qm) = dqm (separate) or dq.
+            if !stuck {
+                jac.dx[4 * i][dq] = 1.0;
+            }
+            if sep {
+                jac.dx[qm][dqm] = 1.0;
+            } else if !stuck {
+                jac.dx[qm][dq] = 1.0;
+            }
+            // der(dq) = ddq; der(dqm) = ddqm (separate) or ddq.
+            let rows = [(dq, i), (dqm, if sep { 2 + i } else { i })];
+            for (row, r) in rows {
+                jac.dx[row] = to_me_columns(&modes, &acc[r]);
+                jac.dtau[row] = [acc[r][8], acc[r][9]];
+            }
+        }
+        jac
+    }
+
+    /// The gradient of the energy output with respect to [`me_state`](Self::me_state)
+    /// (slaved columns 0).
+    pub fn me_energy_gradient(&self) -> [f64; ME_STATES] {
+        let c = Consts::new(&self.params);
+        let x = &self.hy.x;
+        let dq = [x[IDQ], x[IDQ + 1]];
+        let m = c.mass(x[IQ + 1]);
+        let s2 = if c.a2 != 0.0 { x[IQ + 1].sin() } else { 0.0 };
+        let mut e = [0.0; 8];
+        e[IDQ] = m[0] * dq[0] + m[1] * dq[1];
+        e[IDQ + 1] = m[1] * dq[0] + m[2] * dq[1];
+        e[IQ + 1] = -c.a2 * s2 * (dq[0] * dq[0] + dq[0] * dq[1]);
+        if c.gc1 != 0.0 || c.gc2 != 0.0 {
+            let c12 = (x[IQ] + x[IQ + 1]).cos();
+            e[IQ] += c.gc1 * x[IQ].cos() + c.gc2 * c12;
+            e[IQ + 1] += c.gc2 * c12;
+        }
+        for i in 0..2 {
+            let jc = &c.j[i];
+            if jc.model.has_separate_motor() {
+                if self.hy.modes[i].separate() {
+                    e[IW + i] = jc.jm * x[IW + i];
+                } else {
+                    e[IDQ + i] += jc.jm * dq[i];
+                }
+            }
+            if jc.model == super::params::JointModel::Flexible {
+                e[ID + i] = jc.km * x[ID + i];
+            }
+        }
+        let mut full = [0.0; 10];
+        full[..8].copy_from_slice(&e);
+        to_me_columns(&self.hy.modes, &full)
+    }
+}
+
+/// A row of partial derivatives over the internal state (`[q, dq, qm - q, dqm]`, then
+/// the torques) as one over the Model Exchange state: `qm - q` is `qm - q` of the ME
+/// values for a separate motor; slaved columns are 0.
+fn to_me_columns(modes: &[JointMode; 2], row: &[f64; 10]) -> [f64; ME_STATES] {
+    let mut out = [0.0; ME_STATES];
+    for i in 0..2 {
+        let [q, dq, qm, dqm] = me(i);
+        out[q] = row[IQ + i];
+        if modes[i] != JointMode::Stuck {
+            out[dq] = row[IDQ + i];
+        }
+        if modes[i].separate() {
+            out[q] -= row[ID + i];
+            out[qm] = row[ID + i];
+            out[dqm] = row[IW + i];
+        }
+    }
+    out
+}
+
+/// The partial derivatives of [`dynamics`]'s `[ddq0, ddq1, ddqm0, ddqm1]` with respect
+/// to the internal state and the torques (columns `x[0..8]`, `tau[0..2]`): differentiating
+/// `A q'' = b` (rows of stuck joints removed, their `q''` fixed at 0) gives
+/// `A d q'' = d b - (d A) q''`.
+fn acceleration_partials(
+    c: &Consts,
+    modes: &[JointMode; 2],
+    x: &[f64; 8],
+    tau: [f64; 2],
+) -> [[f64; 10]; 4] {
+    let d = dynamics(c, modes, x, tau);
+    let q = [x[IQ], x[IQ + 1]];
+    let dq = [x[IDQ], x[IDQ + 1]];
+    let (mut a, _) = c.mass_bias(q, dq);
+    for i in 0..2 {
+        if modes[i].contact_side().is_some() {
+            a[2 * i] += c.j[i].jm;
+        }
+    }
+    let (s2, c2) = if c.a2 != 0.0 {
+        q[1].sin_cos()
+    } else {
+        (0.0, 0.0)
+    };
+    // d b / d column, as b = -bias + u.
+    let mut db = [[0.0; 2]; 10];
+    db[IQ + 1][0] = c.a2 * c2 * (dq[1] * dq[1] + 2.0 * dq[0] * dq[1]);
+    db[IQ + 1][1] = -c.a2 * c2 * dq[0] * dq[0];
+    db[IDQ][0] = 2.0 * c.a2 * s2 * dq[1];
+    db[IDQ + 1][0] = 2.0 * c.a2 * s2 * (dq[1] + dq[0]);
+    db[IDQ][1] = -2.0 * c.a2 * s2 * dq[0];
+    if c.gc1 != 0.0 || c.gc2 != 0.0 {
+        let s1 = q[0].sin();
+        let s12 = (q[0] + q[1]).sin();
+        db[IQ][0] += c.gc1 * s1 + c.gc2 * s12;
+        db[IQ + 1][0] += c.gc2 * s12;
+        db[IQ][1] += c.gc2 * s12;
+        db[IQ + 1][1] += c.gc2 * s12;
+    }
+    for i in 0..2 {
+        let jc = &c.j[i];
+        match modes[i] {
+            JointMode::Rigid | JointMode::Stuck => db[8 + i][i] += 1.0,
+            JointMode::ContactPos | JointMode::ContactNeg => db[8 + i][i] += 1.0,
+            JointMode::SlidingPos | JointMode::SlidingNeg => {
+                db[8 + i][i] += 1.0;
+                db[IDQ + i][i] -= jc.bv;
+            }
+            JointMode::Free => {}
+            JointMode::Flexible => db[ID + i][i] += jc.km,
+        }
+    }
+    // d A / d q2 = [-2 a2 s2, -a2 s2, 0].
+    let da = [-2.0 * c.a2 * s2, -c.a2 * s2];
+    let stuck = [modes[0] == JointMode::Stuck, modes[1] == JointMode::Stuck];
+    let mut out = [[0.0; 10]; 4];
+    for col in 0..10 {
+        let mut r = db[col];
+        if col == IQ + 1 {
+            r[0] -= da[0] * d.ddq[0] + da[1] * d.ddq[1];
+            r[1] -= da[1] * d.ddq[0];
+        }
+        let dd = match stuck {
+            [false, false] => solve2(&rows(&a), r),
+            [true, false] => [0.0, r[1] / a[2]],
+            [false, true] => [r[0] / a[0], 0.0],
+            [true, true] => [0.0, 0.0],
+        };
+        out[0][col] = dd[0];
+        out[1][col] = dd[1];
+        for i in 0..2 {
+            let jc = &c.j[i];
+            out[2 + i][col] = match modes[i] {
+                JointMode::Free => {
+                    if col == 8 + i {
+                        1.0 / jc.jm
+                    } else {
+                        0.0
+                    }
+                }
+                JointMode::Flexible => {
+                    if col == 8 + i {
+                        1.0 / jc.jm
+                    } else if col == IW + i {
+                        -jc.bm / jc.jm
+                    } else if col == ID + i {
+                        -jc.km / jc.jm
+                    } else {
+                        0.0
+                    }
+                }
+                _ => dd[i],
+            };
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ode::OdeSystem;
+    use crate::robot::params::RobotParams;
+    use crate::robot::testutil::{MODELS, modes_of, uniform};
+
+    /// Every pair of joint models and of their modes, coupled with gravity and
+    /// decoupled, at random states: `(robot, tau)` with the modes forced.
+    fn cases(seed: u64, per_pair: usize) -> Vec<(Robot, [f64; 2])> {
+        let mut next = uniform(seed);
+        let mut out = Vec::new();
+        for m0 in MODELS {
+            for m1 in MODELS {
+                for (decoupled, g) in [(false, 9.81), (true, 0.0)] {
+                    let mut p = RobotParams::default();
+                    p.joints[0].model = m0;
+                    p.joints[1].model = m1;
+                    p.decoupled = decoupled;
+                    p.g = g;
+                    for &mode0 in &modes_of(m0) {
+                        for &mode1 in &modes_of(m1) {
+                            for _ in 0..per_pair {
+                                let mut r = Robot::new(p.clone()).unwrap();
+                                r.hy.modes = [mode0, mode1];
+                                r.hy.x = std::array::from_fn(|k| {
+                                    if k < 2 { 3.0 * next() } else { 2.0 * next() }
+                                });
+                                for i in 0..2 {
+                                    let hh = 0.5 * p.joints[i].h;
+                                    match r.hy.modes[i] {
+                                        JointMode::Stuck => r.hy.x[IDQ + i] = 0.0,
+                                        JointMode::ContactPos => r.hy.x[ID + i] = hh,
+                                        JointMode::ContactNeg => r.hy.x[ID + i] = -hh,
+                                        JointMode::Free => r.hy.x[ID + i] = hh * next(),
+                                        JointMode::Flexible => r.hy.x[ID + i] *= 1e-3,
+                                        _ => r.hy.x[ID + i] = 0.0,
+                                    }
+                                    if !r.hy.modes[i].separate() {
+                                        r.hy.x[IW + i] = r.hy.x[IDQ + i];
+                                    }
+                                }
+                                out.push((r, [10.0 * next(), 10.0 * next()]));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The ME derivatives are the integrator's right-hand side bit for bit (the link
+    /// components, and the motor velocity's derivative where the integrator carries
+    /// it), the locked motors' derivatives the link's, and the indicators the
+    /// integrator's event functions bit for bit.
+    #[test]
+    fn derivatives_and_indicators_are_the_integrators_bit_for_bit() {
+        for (r, tau) in cases(0x5eed_0001, 20) {
+            let c = Consts::new(&r.params);
+            let sys = Sys::new(&c, r.hy.modes, tau);
+            let mut dx = [0.0; 8];
+            sys.rhs(0.0, &r.hy.x, &mut dx);
+            let ds = r.me_derivatives(tau);
+            let bits = |v: f64| v.to_bits();
+            for i in 0..2 {
+                let [q, dq, qm, dqm] = me(i);
+                let ctx = format!("{:?} joint {i} at {:?}", r.hy.modes, r.hy.x);
+                assert_eq!(bits(ds[q]), bits(dx[IQ + i]), "{ctx}");
+                assert_eq!(bits(ds[dq]), bits(dx[IDQ + i]), "{ctx}");
+                let mode = r.hy.modes[i];
+                if mode.separate() {
+                    assert_eq!(bits(ds[dqm]), bits(dx[IW + i]), "{ctx}");
+                    assert_eq!(bits(ds[qm]), bits(r.hy.x[IW + i]), "{ctx}");
+                    let rate = dx[ID + i] + dx[IQ + i];
+                    assert!((ds[qm] - rate).abs() <= 1e-15 * (1.0 + rate.abs()), "{ctx}");
+                } else {
+                    if mode.contact_side().is_some() {
+                        assert_eq!(bits(ds[dqm]), bits(dx[IW + i]), "{ctx}");
+                    }
+                    assert_eq!(bits(ds[dqm]), bits(ds[dq]), "{ctx}");
+                    assert_eq!(bits(ds[qm]), bits(ds[q]), "{ctx}");
+                }
+            }
+            let mut g = [0.0; MAX_EVENTS];
+            sys.event_functions(&r.hy.x, &mut g);
+            let z = r.me_event_indicators(tau);
+            assert_eq!(z.map(bits), [g[0], g[1], g[2], g[3]].map(bits));
+        }
+    }
+
+    /// Central differences of `me_derivatives` through `set_me_state` (and of the
+    /// energy) agree with the analytic partials, for every pair of modes.
+    #[test]
+    fn jacobian_matches_central_differences() {
+        let mut worst: f64 = 0.0;
+        for (r, tau) in cases(0x5eed_0002, 4) {
+            let jac = r.me_jacobian(tau);
+            let grad = r.me_energy_gradient();
+            let s = r.me_state();
+            for j in 0..ME_STATES {
+                let h = 1e-6 * (1.0 + s[j].abs());
+                let at = |v: f64| {
+                    let mut w = r.clone();
+                    let mut sv = s;
+                    sv[j] = v;
+                    w.set_me_state(&sv).unwrap();
+                    (w.me_derivatives(tau), w.me_outputs(tau).energy)
+                };
+                let ((fp, ep), (fm, em)) = (at(s[j] + h), at(s[j] - h));
+                for i in 0..ME_STATES {
+                    let fd = (fp[i] - fm[i]) / (2.0 * h);
+                    let err = (fd - jac.dx[i][j]).abs() / (1.0 + fd.abs());
+                    worst = worst.max(err);
+                    assert!(
+                        err < 1e-6,
+                        "{:?} d{i}/d{j}: {} vs fd {fd}",
+                        r.hy.modes,
+                        jac.dx[i][j]
+                    );
+                }
+                let fd = (ep - em) / (2.0 * h);
+                assert!(
+                    (fd - grad[j]).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "dE/d{j}: {} vs {fd}",
+                    grad[j]
+                );
+            }
+            for k in 0..2 {
+                let at = |v: f64| {
+                    let mut t = tau;
+                    t[k] = v;
+                    r.me_derivatives(t)
+                };
+                let (fp, fm) = (at(tau[k] + 1e-3), at(tau[k] - 1e-3));
+                for i in 0..ME_STATES {
+                    let fd = (fp[i] - fm[i]) / 2e-3;
+                    assert!(
+                        (fd - jac.dtau[i][k]).abs() < 1e-9 * (1.0 + fd.abs()),
+                        "d{i}/dtau{k}"
+                    );
+                }
+            }
+        }
+        println!("worst relative deviation from central differences: {worst:e}");
+    }
+
+    /// `set_me_state` ignores slaved values, keeps `set(get())` exact, refuses
+    /// non-finite values without changing anything; `set_time` refuses non-finite times.
+    #[test]
+    fn state_setter_slaves_locked_motors_and_refuses_non_finite_values() {
+        for (mut r, _) in cases(0x5eed_0003, 2) {
+            let before = r.clone();
+            let s = r.me_state();
+            r.set_me_state(&s).unwrap();
+            assert_eq!(r.hy.x.map(f64::to_bits), before.hy.x.map(f64::to_bits));
+            let mut bad = s;
+            bad[5] = f64::NAN;
+            assert!(r.set_me_state(&bad).unwrap_err().contains("state 5"));
+            assert_eq!(r, before);
+            let mut moved = s.map(|v| v + 0.25);
+            r.set_me_state(&moved).unwrap();
+            let got = r.me_state();
+            for i in 0..2 {
+                let [q, dq, qm, dqm] = me(i);
+                let mode = r.hy.modes[i];
+                if mode == JointMode::Stuck {
+                    moved[dq] = 0.0;
+                }
+                assert_eq!(got[q], moved[q]);
+                assert_eq!(got[dq], moved[dq]);
+                if mode.separate() {
+                    assert!((got[qm] - moved[qm]).abs() < 1e-15 * (1.0 + moved[qm].abs()));
+                    assert_eq!(got[dqm], moved[dqm]);
+                } else {
+                    let off = mode
+                        .contact_side()
+                        .map_or(0.0, |s| s * 0.5 * r.params.joints[i].h);
+                    assert_eq!(got[qm], moved[q] + off, "{mode:?}");
+                    assert_eq!(got[dqm], moved[dq], "{mode:?}");
+                }
+            }
+        }
+        let mut r = Robot::new(RobotParams::default()).unwrap();
+        assert!(r.set_time(f64::INFINITY).is_err());
+        r.set_time(2.5).unwrap();
+        assert_eq!(r.time(), 2.5);
+    }
+}
