@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Robot2R" guid="{c98795cd-9be0-41dd-9870-8d00266b7d62}" description="Planar 2R robot arm with friction, dynamic backlash with impacts, or flexibility at each joint" author="jointdf" version="0.1.0" generationTool="jointdf fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Robot2R" guid="{2314f775-117c-c38c-ea48-f4025db5a332}" description="Planar 2R robot arm with friction, dynamic backlash with impacts, or flexibility at each joint" author="jointdf" version="0.1.0" generationTool="jointdf fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Robot2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -84,19 +84,19 @@
       <Real unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 9 -->
-    <ScalarVariable name="qm1" valueReference="8" description="Motor angle of joint 1 (the link angle for rigid and friction joints)" causality="output" variability="continuous">
+    <ScalarVariable name="qm1" valueReference="8" description="Motor angle of joint 1 (the link angle for rigid and friction joints, +-h1/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 10 -->
-    <ScalarVariable name="qm2" valueReference="9" description="Motor angle of joint 2 (the link angle for rigid and friction joints)" causality="output" variability="continuous">
+    <ScalarVariable name="qm2" valueReference="9" description="Motor angle of joint 2 (the link angle for rigid and friction joints, +-h2/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="dqm1" valueReference="10" description="Motor velocity of joint 1" causality="output" variability="continuous">
+    <ScalarVariable name="dqm1" valueReference="10" description="Motor velocity of joint 1 (the link velocity for rigid and friction joints and in backlash contact)" causality="output" variability="continuous">
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="dqm2" valueReference="11" description="Motor velocity of joint 2" causality="output" variability="continuous">
+    <ScalarVariable name="dqm2" valueReference="11" description="Motor velocity of joint 2 (the link velocity for rigid and friction joints and in backlash contact)" causality="output" variability="continuous">
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- index 13 -->
@@ -246,6 +246,14 @@
     <!-- index 49 -->
     <ScalarVariable name="max_steps" valueReference="48" description="Internal steps allowed per doStep; past it doStep returns fmi2Discard" causality="parameter" variability="fixed">
       <Integer start="100000" min="1"/>
+    </ScalarVariable>
+    <!-- index 50 -->
+    <ScalarVariable name="ddqm1" valueReference="49" description="Motor acceleration of joint 1 (the link&apos;s where the motor is locked to it)" causality="local" variability="continuous">
+      <Real unit="rad/s2"/>
+    </ScalarVariable>
+    <!-- index 51 -->
+    <ScalarVariable name="ddqm2" valueReference="50" description="Motor acceleration of joint 2 (the link&apos;s where the motor is locked to it)" causality="local" variability="continuous">
+      <Real unit="rad/s2"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

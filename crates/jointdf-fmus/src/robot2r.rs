@@ -1,8 +1,13 @@
 //! The Robot2R FMU: the coupled 2R arm with per-joint friction, dynamic backlash or
 //! flexibility (MODEL.md sec. 1-2), on the physics of `jointdf_physics::robot`.
 
-use fmi2_export::{Causality::*, Events, Model, ModelInfo, StepOutcome, Variable};
-use jointdf_physics::robot::{AdvanceError, JointModel, Outputs, OutputsCache, Robot, RobotParams};
+use fmi2_export::{
+    Causality::*, EventUpdate, Events, Model, ModelExchangeInfo, ModelInfo, StepOutcome, Variable,
+};
+use jointdf_physics::robot::{
+    AdvanceError, JointMode, JointModel, ME_EVENT_INDICATORS, ME_STATES, Outputs, OutputsCache,
+    Robot, RobotParams,
+};
 use serde::{Deserialize, Serialize};
 
 /// Parameters, the two torques, and (after initialization) the simulated arm.
@@ -25,13 +30,26 @@ pub struct Robot2R {
     /// new arm.
     #[serde(skip)]
     prepared: OutputsCache,
+    /// Instantiated as Model Exchange (set by `enter_model_exchange`): the outputs are
+    /// those of the current state with the modes held (`ddq` is the derivative of `dq`),
+    /// the event update settles the modes.
+    me: bool,
 }
 
+/// The continuous states of Model Exchange, in the order of their derivatives in the
+/// table (`dq1, dq2, ddq1, ddq2, dqm1, dqm2, ddqm1, ddqm2`).
+const STATES: [&str; ME_STATES] = ["q1", "q2", "dq1", "dq2", "qm1", "qm2", "dqm1", "dqm2"];
+/// For each state of [`STATES`], its index in the physics' layout (`Robot::me_state`:
+/// `q1, dq1, qm1, dqm1, q2, ...`).
+const PHYSICS: [usize; ME_STATES] = [0, 4, 1, 5, 2, 6, 3, 7];
+/// The inputs the accelerations depend on directly. (`depends_on` is one list for the
+/// output and the derivative: the states the derivatives also depend on are not listed,
+/// see the report of issue 19: an output that is a state cannot depend on itself.)
 const TORQUES: &[&str] = &["tau1", "tau2"];
 
 type V = Variable<Robot2R>;
 
-static VARIABLES: [V; 49] = [
+static VARIABLES: [V; 51] = [
     V::real(
         "tau1",
         Input,
@@ -50,14 +68,19 @@ static VARIABLES: [V; 49] = [
     .unit("N.m"),
     V::real_out("q1", "Link angle of joint 1", |m| m.out.q[0]).unit("rad"),
     V::real_out("q2", "Link angle of joint 2", |m| m.out.q[1]).unit("rad"),
-    V::real_out("dq1", "Link velocity of joint 1", |m| m.out.dq[0]).unit("rad/s"),
-    V::real_out("dq2", "Link velocity of joint 2", |m| m.out.dq[1]).unit("rad/s"),
+    V::real_out("dq1", "Link velocity of joint 1", |m| m.out.dq[0])
+        .unit("rad/s")
+        .derivative_of("q1"),
+    V::real_out("dq2", "Link velocity of joint 2", |m| m.out.dq[1])
+        .unit("rad/s")
+        .derivative_of("q2"),
     V::real_out(
         "ddq1",
         "Link acceleration of joint 1 (depends directly on the torques)",
         |m| m.out.ddq[0],
     )
     .unit("rad/s2")
+    .derivative_of("dq1")
     .depends_on(TORQUES),
     V::real_out(
         "ddq2",
@@ -65,21 +88,34 @@ static VARIABLES: [V; 49] = [
         |m| m.out.ddq[1],
     )
     .unit("rad/s2")
+    .derivative_of("dq2")
     .depends_on(TORQUES),
     V::real_out(
         "qm1",
-        "Motor angle of joint 1 (the link angle for rigid and friction joints)",
+        "Motor angle of joint 1 (the link angle for rigid and friction joints, +-h1/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)",
         |m| m.out.qm[0],
     )
     .unit("rad"),
     V::real_out(
         "qm2",
-        "Motor angle of joint 2 (the link angle for rigid and friction joints)",
+        "Motor angle of joint 2 (the link angle for rigid and friction joints, +-h2/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)",
         |m| m.out.qm[1],
     )
     .unit("rad"),
-    V::real_out("dqm1", "Motor velocity of joint 1", |m| m.out.dqm[0]).unit("rad/s"),
-    V::real_out("dqm2", "Motor velocity of joint 2", |m| m.out.dqm[1]).unit("rad/s"),
+    V::real_out(
+        "dqm1",
+        "Motor velocity of joint 1 (the link velocity for rigid and friction joints and in backlash contact)",
+        |m| m.out.dqm[0],
+    )
+    .unit("rad/s")
+    .derivative_of("qm1"),
+    V::real_out(
+        "dqm2",
+        "Motor velocity of joint 2 (the link velocity for rigid and friction joints and in backlash contact)",
+        |m| m.out.dqm[1],
+    )
+    .unit("rad/s")
+    .derivative_of("qm2"),
     V::real_out(
         "energy",
         "Kinetic + spring + gravity potential energy",
@@ -396,6 +432,24 @@ static VARIABLES: [V; 49] = [
         |m, v| m.params.solver.max_steps = u32::try_from(v).unwrap_or(1),
     )
     .range(Some(1.0), None),
+    // Model Exchange: the derivatives of the motor velocities (at the end of the
+    // table, so that the value references of the Co-Simulation variables stay).
+    V::real_local(
+        "ddqm1",
+        "Motor acceleration of joint 1 (the link's where the motor is locked to it)",
+        |m| m.ddqm(0),
+    )
+    .unit("rad/s2")
+    .derivative_of("dqm1")
+    .depends_on(TORQUES),
+    V::real_local(
+        "ddqm2",
+        "Motor acceleration of joint 2 (the link's where the motor is locked to it)",
+        |m| m.ddqm(1),
+    )
+    .unit("rad/s2")
+    .derivative_of("dqm2")
+    .depends_on(TORQUES),
 ];
 
 static INFO: ModelInfo = ModelInfo {
@@ -409,6 +463,85 @@ static INFO: ModelInfo = ModelInfo {
     can_get_and_set_fmu_state: true,
     documentation_html: include_str!("robot2r.html"),
 };
+
+static ME_INFO: ModelExchangeInfo = ModelExchangeInfo {
+    number_of_states: ME_STATES,
+    number_of_event_indicators: ME_EVENT_INDICATORS,
+    provides_directional_derivative: true,
+    completed_integrator_step_not_needed: true,
+};
+
+/// The arm for the Model Exchange calls (built at initialization).
+fn arm(robot: &Option<Robot>) -> Result<&Robot, String> {
+    robot
+        .as_ref()
+        .ok_or_else(|| "the arm is not initialized".into())
+}
+
+impl Robot2R {
+    /// The motor acceleration of joint `i` (the local `ddqm_i`): the derivative of `dqm_i`
+    /// at the current state, the modes held in Model Exchange and settled for the
+    /// torques in Co-Simulation (as `ddq`).
+    fn ddqm(&self, i: usize) -> f64 {
+        let Some(robot) = &self.robot else {
+            return 0.0;
+        };
+        let d = if self.me {
+            robot.me_derivatives(self.tau)
+        } else {
+            let mut settled = robot.clone();
+            match settled.me_settle(self.tau) {
+                Ok(_) => settled.me_derivatives(self.tau),
+                Err(_) => return f64::NAN,
+            }
+        };
+        d[4 * i + 3]
+    }
+
+    /// The value reference of each state of [`STATES`] and of the torques.
+    fn references() -> ([u32; ME_STATES], [u32; 2]) {
+        let vr = |name: &str| {
+            VARIABLES
+                .iter()
+                .position(|v| v.name == name)
+                .map_or(u32::MAX, |k| k as u32)
+        };
+        (STATES.map(vr), [vr("tau1"), vr("tau2")])
+    }
+}
+
+/// Logs the impacts and mode changes between `before` (modes, impact counts) and `robot`.
+fn log_changes(
+    events: &mut Events,
+    before: ([JointMode; 2], [i32; 2]),
+    robot: &Robot,
+    tau: [f64; 2],
+) {
+    let (modes, impacts) = (robot.modes(), robot.outputs(tau).impacts);
+    for j in 0..2 {
+        if impacts[j] != before.1[j] {
+            events.log(|| {
+                format!(
+                    "joint {}: {} impact(s) before t = {}",
+                    j + 1,
+                    impacts[j] - before.1[j],
+                    robot.time()
+                )
+            });
+        }
+        if modes[j] != before.0[j] {
+            events.log(|| {
+                format!(
+                    "joint {}: mode {:?} -> {:?} before t = {}",
+                    j + 1,
+                    before.0[j],
+                    modes[j],
+                    robot.time()
+                )
+            });
+        }
+    }
+}
 
 impl Model for Robot2R {
     fn info() -> &'static ModelInfo {
@@ -449,6 +582,7 @@ impl Model for Robot2R {
 
     fn update_outputs(&mut self) {
         self.out = match &self.robot {
+            Some(robot) if self.me => robot.me_outputs(self.tau),
             Some(robot) => robot.outputs_cached(&mut self.prepared, self.tau),
             // Before initialization: the initial state, if the parameters allow one.
             None => Robot::new(self.params.clone())
@@ -469,30 +603,7 @@ impl Model for Robot2R {
             .then(|| (robot.modes(), robot.outputs(self.tau).impacts));
         let result = robot.advance(t_end, self.tau);
         if let Some(before) = before {
-            let (modes, impacts) = (robot.modes(), robot.outputs(self.tau).impacts);
-            for j in 0..2 {
-                if impacts[j] != before.1[j] {
-                    events.log(|| {
-                        format!(
-                            "joint {}: {} impact(s) before t = {}",
-                            j + 1,
-                            impacts[j] - before.1[j],
-                            robot.time()
-                        )
-                    });
-                }
-                if modes[j] != before.0[j] {
-                    events.log(|| {
-                        format!(
-                            "joint {}: mode {:?} -> {:?} before t = {}",
-                            j + 1,
-                            before.0[j],
-                            modes[j],
-                            robot.time()
-                        )
-                    });
-                }
-            }
+            log_changes(events, before, robot, self.tau);
         }
         match result {
             Ok(()) => Ok(StepOutcome::Done),
@@ -504,5 +615,141 @@ impl Model for Robot2R {
             }
             Err(e @ AdvanceError::NonFinite { .. }) => Err(e.to_string()),
         }
+    }
+
+    fn model_exchange() -> Option<&'static ModelExchangeInfo> {
+        Some(&ME_INFO)
+    }
+
+    fn enter_model_exchange(&mut self) -> Result<(), String> {
+        self.me = true;
+        let tau = self.tau;
+        let robot = self.robot.as_mut().ok_or("the arm is not initialized")?;
+        robot.me_settle(tau)?;
+        Ok(())
+    }
+
+    fn set_time(&mut self, t: f64) {
+        if let Some(robot) = self.robot.as_mut() {
+            // The layer passes finite times only; a refused one leaves the time.
+            let _ = robot.set_time(t);
+        }
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        let s = match &self.robot {
+            Some(robot) => robot.me_state(),
+            None => Robot::new(self.params.clone()).map_or([0.0; ME_STATES], |r| r.me_state()),
+        };
+        for (xk, &p) in x.iter_mut().zip(&PHYSICS) {
+            *xk = s[p];
+        }
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        let robot = self.robot.as_mut().ok_or("the arm is not initialized")?;
+        let mut s = robot.me_state();
+        for (&xk, &p) in x.iter().zip(&PHYSICS) {
+            s[p] = xk;
+        }
+        robot.set_me_state(&s)
+    }
+
+    fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
+        let d = arm(&self.robot)?.me_derivatives(self.tau);
+        for (dk, &p) in dx.iter_mut().zip(&PHYSICS) {
+            *dk = d[p];
+        }
+        Ok(())
+    }
+
+    fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), String> {
+        let g = arm(&self.robot)?.me_event_indicators(self.tau);
+        for (zk, gk) in z.iter_mut().zip(g) {
+            *zk = gk;
+        }
+        Ok(())
+    }
+
+    fn event_update(&mut self, events: &mut Events) -> Result<EventUpdate, String> {
+        let tau = self.tau;
+        let robot = self.robot.as_mut().ok_or("the arm is not initialized")?;
+        let before = events
+            .enabled
+            .then(|| (robot.modes(), robot.outputs(tau).impacts));
+        let update = robot.me_event_update(tau)?;
+        if let Some(before) = before {
+            log_changes(events, before, robot, tau);
+        }
+        Ok(EventUpdate {
+            // A mode change alone changes the derivatives discontinuously: the importer
+            // re-reads the states and restarts its integrator either way.
+            states_changed: update.states_changed || update.modes_changed,
+            ..EventUpdate::default()
+        })
+    }
+
+    fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        let robot = arm(&self.robot)?;
+        let (states, torques) = Self::references();
+        // The known direction in the physics' state layout and the torques.
+        let (mut ds, mut dtau) = ([0.0; ME_STATES], [0.0; 2]);
+        for (&vr, &dv) in knowns.iter().zip(dv_known) {
+            if let Some(k) = states.iter().position(|&s| s == vr) {
+                ds[PHYSICS[k]] += dv;
+            } else if let Some(k) = torques.iter().position(|&s| s == vr) {
+                dtau[k] += dv;
+            } else {
+                return Err(format!(
+                    "value reference {vr} is no continuous state or input of Robot2R"
+                ));
+            }
+        }
+        let jac = robot.me_jacobian(self.tau);
+        let row = |i: usize| -> f64 {
+            (0..ME_STATES).map(|j| jac.dx[i][j] * ds[j]).sum::<f64>()
+                + jac.dtau[i][0] * dtau[0]
+                + jac.dtau[i][1] * dtau[1]
+        };
+        for (&vr, out) in unknowns.iter().zip(dv_unknown.iter_mut()) {
+            let name = VARIABLES.get(vr as usize).map_or("", |v| v.name);
+            // A physics index `p` (joint `p / 4`, `q dq qm dqm` by `p % 4`).
+            let (joint, what) = match name {
+                "energy" => {
+                    let g = robot.me_energy_gradient();
+                    *out = (0..ME_STATES).map(|j| g[j] * ds[j]).sum();
+                    continue;
+                }
+                "q1" | "q2" | "qm1" | "qm2" => {
+                    // States: q itself; qm itself or, when slaved, q (plus a constant).
+                    let j = usize::from(name.ends_with('2'));
+                    let slaved = name.starts_with("qm") && !robot.modes()[j].separate_motor();
+                    let k = if name.starts_with("qm") && !slaved {
+                        2
+                    } else {
+                        0
+                    };
+                    *out = ds[4 * j + k];
+                    continue;
+                }
+                "dq1" | "dq2" => (usize::from(name.ends_with('2')), 0),
+                "ddq1" | "ddq2" => (usize::from(name.ends_with('2')), 1),
+                "dqm1" | "dqm2" => (usize::from(name.ends_with('2')), 2),
+                "ddqm1" | "ddqm2" => (usize::from(name.ends_with('2')), 3),
+                _ => {
+                    return Err(format!(
+                        "value reference {vr} is no derivative or Real output of Robot2R"
+                    ));
+                }
+            };
+            *out = row(4 * joint + what);
+        }
+        Ok(())
     }
 }
