@@ -38,6 +38,8 @@ fn flexible_som<'a>(extra: &[&'a str]) -> Vec<&'a str> {
         "1e-6",
         "--a-max",
         "10",
+        "--w-min",
+        "1",
         "--w-max",
         "2000",
         "--json",

@@ -146,7 +146,6 @@ fn run_case(
     fmus: &Fmus,
     case: &Case,
     predicted: &BTreeMap<String, Result<Vec<Prediction>, String>>,
-    quick: bool,
 ) -> Result<CaseResult, String> {
     let t0 = Instant::now();
     let (prediction, prediction_error) = match &predicted[&prediction_key(case)] {
@@ -155,7 +154,7 @@ fn run_case(
     };
     let simulation = cosim::simulate(fmus, case).map_err(|e| format!("case {}: {e}", case.id))?;
     let agreement = judge::compare(case, &prediction, &simulation);
-    let prediction_coupled = predictions::predict_coupled_case(case, quick);
+    let prediction_coupled = predictions::predict_coupled_case(case);
     let agreement_coupled = prediction_coupled
         .as_ref()
         .map(|p| judge::compare_coupled(&p.cycles, &simulation));
@@ -227,7 +226,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let results: Vec<Result<CaseResult, String>> = list
         .par_iter()
         .map(|c| {
-            let r = run_case(&fmus, c, &predicted, args.quick);
+            let r = run_case(&fmus, c, &predicted);
             bar.inc(1);
             r
         })

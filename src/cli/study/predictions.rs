@@ -147,7 +147,7 @@ fn plant_curves(
 /// the references 0, the other joint's controller as in the co-simulation, both torques
 /// held over the case's communication step (the co-simulation's sampling is part of the
 /// loop that is judged). `None` for a decoupled case.
-pub(super) fn predict_coupled_case(case: &Case, quick: bool) -> Option<CoupledPrediction> {
+pub(super) fn predict_coupled_case(case: &Case) -> Option<CoupledPrediction> {
     if case.decoupled {
         return None;
     }
@@ -165,7 +165,10 @@ pub(super) fn predict_coupled_case(case: &Case, quick: bool) -> Option<CoupledPr
             .map_err(|e| e.to_string())?
             .with_communication_step(case.step);
         let decoupled = plant.decoupled().map_err(|e| e.to_string())?;
-        let options = solve_options(quick || decoupled.is_numerical());
+        // The full seeding grid for closed-form plants even in the quick study: the
+        // coupled flexible joint's cycle (small amplitude, near the coupled resonance) is
+        // missed by the coarse grid's Newton seeds.
+        let options = solve_options(decoupled.is_numerical());
         let bounds = bounds_for(&decoupled);
         let cycles = predict_coupled_with(&case.controller.df()?, &plant, bounds, &options)
             .map_err(|e| e.to_string())?;
