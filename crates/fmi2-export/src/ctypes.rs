@@ -30,6 +30,7 @@ pub mod own {
     pub const fmi2Status_fmi2Discard: fmi2Status = 2;
     pub const fmi2Status_fmi2Error: fmi2Status = 3;
     pub const fmi2Status_fmi2Fatal: fmi2Status = 4;
+    pub const fmi2Type_fmi2ModelExchange: fmi2Type = 0;
     pub const fmi2Type_fmi2CoSimulation: fmi2Type = 1;
     pub const fmi2StatusKind_fmi2LastSuccessfulTime: fmi2StatusKind = 2;
     pub const fmi2StatusKind_fmi2Terminated: fmi2StatusKind = 3;
@@ -60,6 +61,17 @@ pub mod own {
         pub stepFinished: fmi2StepFinished,
         pub componentEnvironment: fmi2ComponentEnvironment,
     }
+
+    #[repr(C)]
+    #[derive(Debug, Copy, Clone)]
+    pub struct fmi2EventInfo {
+        pub newDiscreteStatesNeeded: fmi2Boolean,
+        pub terminateSimulation: fmi2Boolean,
+        pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+        pub valuesOfContinuousStatesChanged: fmi2Boolean,
+        pub nextEventTimeDefined: fmi2Boolean,
+        pub nextEventTime: fmi2Real,
+    }
 }
 
 #[cfg(not(feature = "abi-check"))]
@@ -68,9 +80,9 @@ pub use own::*;
 #[cfg(feature = "abi-check")]
 pub use fmi_sys::fmi2::{
     fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Component,
-    fmi2ComponentEnvironment, fmi2FMUstate, fmi2Integer, fmi2Real, fmi2Status,
+    fmi2ComponentEnvironment, fmi2EventInfo, fmi2FMUstate, fmi2Integer, fmi2Real, fmi2Status,
     fmi2Status_fmi2Discard, fmi2Status_fmi2Error, fmi2Status_fmi2Fatal, fmi2Status_fmi2OK,
     fmi2Status_fmi2Warning, fmi2StatusKind, fmi2StatusKind_fmi2LastSuccessfulTime,
     fmi2StatusKind_fmi2Terminated, fmi2String, fmi2Type, fmi2Type_fmi2CoSimulation,
-    fmi2ValueReference,
+    fmi2Type_fmi2ModelExchange, fmi2ValueReference,
 };

@@ -4,6 +4,7 @@
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, BytesText, Event};
 
+use crate::instance::state_layout;
 use crate::model::{Causality, LOG_CATEGORIES, Model, Value, Variable};
 use jointdf_util::fnv1a128;
 
@@ -88,8 +89,39 @@ fn end(w: &mut W, name: &str) {
         .expect("writing to a Vec cannot fail");
 }
 
+fn bool_str(b: bool) -> &'static str {
+    if b { "true" } else { "false" }
+}
+
+/// Space-separated 1-based indices, ascending, each once.
+fn indices(names: impl IntoIterator<Item = usize>) -> String {
+    let mut deps: Vec<usize> = names.into_iter().collect();
+    deps.sort_unstable();
+    deps.dedup();
+    deps.iter()
+        .map(usize::to_string)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn unknown(w: &mut W, index: usize, dependencies: &str) {
+    let idx = index.to_string();
+    start(
+        w,
+        "Unknown",
+        &[("index", &idx), ("dependencies", dependencies)],
+        true,
+    );
+}
+
 fn render<M: Model>(guid: &str) -> String {
     let info = M::info();
+    let me = M::model_exchange();
+    // (state, derivative) value references; the table's checks panic here, in the
+    // generator and its tests, never in an FMU (which refuses Model Exchange instead).
+    let layout = state_layout::<M>().unwrap_or_else(|m| panic!("{}: {m}", info.model_identifier));
+    let event_indicators = me.map_or(0, |i| i.number_of_event_indicators).to_string();
+    let directional = bool_str(me.is_some_and(|i| i.provides_directional_derivative));
     let defaults = M::new();
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
@@ -106,32 +138,45 @@ fn render<M: Model>(guid: &str) -> String {
             ("version", info.version),
             ("generationTool", GENERATION_TOOL),
             ("variableNamingConvention", "flat"),
-            ("numberOfEventIndicators", "0"),
+            ("numberOfEventIndicators", &event_indicators),
         ],
         false,
     );
-    let state = if info.can_get_and_set_fmu_state {
-        "true"
-    } else {
-        "false"
-    };
-    start(
-        &mut w,
-        "CoSimulation",
-        &[
+    let state = bool_str(info.can_get_and_set_fmu_state);
+    // <ModelExchange> and <CoSimulation>: one binary, one modelIdentifier. The attributes
+    // of one interface, then those both share.
+    let interface = |w: &mut W, name: &str, own: &[(&str, &str)]| {
+        let mut attrs = vec![
             ("modelIdentifier", info.model_identifier),
             ("needsExecutionTool", "false"),
-            ("canHandleVariableCommunicationStepSize", "true"),
-            ("canInterpolateInputs", "false"),
-            ("maxOutputDerivativeOrder", "0"),
-            ("canRunAsynchronuously", "false"),
+        ];
+        attrs.extend_from_slice(own);
+        attrs.extend_from_slice(&[
             ("canBeInstantiatedOnlyOncePerProcess", "false"),
             ("canNotUseMemoryManagementFunctions", "true"),
             ("canGetAndSetFMUstate", state),
             ("canSerializeFMUstate", state),
-            ("providesDirectionalDerivative", "false"),
+            ("providesDirectionalDerivative", directional),
+        ]);
+        start(w, name, &attrs, true);
+    };
+    if let Some(me) = me {
+        let not_needed = bool_str(me.completed_integrator_step_not_needed);
+        interface(
+            &mut w,
+            "ModelExchange",
+            &[("completedIntegratorStepNotNeeded", not_needed)],
+        );
+    }
+    interface(
+        &mut w,
+        "CoSimulation",
+        &[
+            ("canHandleVariableCommunicationStepSize", "true"),
+            ("canInterpolateInputs", "false"),
+            ("maxOutputDerivativeOrder", "0"),
+            ("canRunAsynchronuously", "false"),
         ],
-        true,
     );
     start(&mut w, "UnitDefinitions", &[], false);
     for unit in units_used::<M>() {
@@ -174,7 +219,8 @@ fn render<M: Model>(guid: &str) -> String {
         true,
     );
     start(&mut w, "ModelVariables", &[], false);
-    for (vr, var) in M::variables().iter().enumerate() {
+    for (index, var) in M::variables().iter().enumerate() {
+        let vr = index;
         w.write_event(Event::Comment(BytesText::new(&format!(
             " index {} ",
             vr + 1
@@ -194,6 +240,9 @@ fn render<M: Model>(guid: &str) -> String {
             false,
         );
         let mut attrs: Vec<(&str, String)> = Vec::new();
+        if let Some(&(s, _)) = layout.iter().find(|&&(_, d)| d as usize == index) {
+            attrs.push(("derivative", (s + 1).to_string()));
+        }
         if var.has_start() {
             attrs.push(("start", start_value(&var.value, &defaults)));
         }
@@ -219,39 +268,42 @@ fn render<M: Model>(guid: &str) -> String {
         .collect();
     start(&mut w, "Outputs", &[], false);
     for (i, var) in &outputs {
-        let deps: Vec<String> = var
-            .depends_on
-            .iter()
-            .map(|n| index_of::<M>(n).to_string())
-            .collect();
-        let idx = (i + 1).to_string();
-        start(
+        unknown(
             &mut w,
-            "Unknown",
-            &[("index", &idx), ("dependencies", &deps.join(" "))],
-            true,
+            i + 1,
+            &indices(var.depends_on.iter().map(|n| index_of::<M>(n))),
         );
     }
     end(&mut w, "Outputs");
+    if !layout.is_empty() {
+        start(&mut w, "Derivatives", &[], false);
+        for &(_, d) in &layout {
+            let deps = M::variables()[d as usize]
+                .depends_on
+                .iter()
+                .map(|n| index_of::<M>(n));
+            unknown(&mut w, d as usize + 1, &indices(deps));
+        }
+        end(&mut w, "Derivatives");
+    }
+    // FMI 2.0 sec. 2.2.8: the outputs, and the states and derivatives with initial =
+    // "approx" or "calculated" (all of ours), in index order; each depends on the inputs
+    // it depends on and on every parameter (the states are calculated: no dependency).
     start(&mut w, "InitialUnknowns", &[], false);
-    let parameters: Vec<usize> = M::variables()
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.causality == Causality::Parameter)
-        .map(|(i, _)| i + 1)
-        .collect();
-    for (i, var) in &outputs {
-        let mut deps: Vec<usize> = var.depends_on.iter().map(|n| index_of::<M>(n)).collect();
-        deps.extend(&parameters);
-        deps.sort_unstable();
-        let deps: Vec<String> = deps.iter().map(usize::to_string).collect();
-        let idx = (i + 1).to_string();
-        start(
-            &mut w,
-            "Unknown",
-            &[("index", &idx), ("dependencies", &deps.join(" "))],
-            true,
-        );
+    let vars = M::variables();
+    let parameters = (0..vars.len()).filter(|&i| vars[i].causality == Causality::Parameter);
+    let mut initial: Vec<usize> = outputs.iter().map(|(i, _)| *i).collect();
+    initial.extend(layout.iter().flat_map(|&(s, d)| [s as usize, d as usize]));
+    initial.sort_unstable();
+    initial.dedup();
+    for i in initial {
+        let inputs = vars[i]
+            .depends_on
+            .iter()
+            .map(|n| index_of::<M>(n))
+            .filter(|&k| vars[k - 1].causality == Causality::Input);
+        let deps = indices(inputs.chain(parameters.clone().map(|p| p + 1)));
+        unknown(&mut w, i + 1, &deps);
     }
     end(&mut w, "InitialUnknowns");
     end(&mut w, "ModelStructure");

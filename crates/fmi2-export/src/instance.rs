@@ -1,7 +1,9 @@
-//! One FMU instance: the FMI 2.0 Co-Simulation state machine around a [`Model`], in safe
-//! Rust. Every FMI call of the C layer maps to one method here; each checks that the call
-//! is legal in the current state and that its arguments are valid, and changes nothing
-//! when it returns an error (except a failed doStep, which the standard makes final).
+//! One FMU instance: the FMI 2.0 Co-Simulation and Model Exchange state machines around
+//! a [`Model`], in safe Rust. Every FMI call of the C layer maps to one method here; each
+//! checks that the call is legal for the instance's interface and in its current state
+//! and that its arguments are valid, and changes nothing when it returns an error (except
+//! a failed doStep or event update, which the standard makes final). The Model Exchange
+//! calls are in `model_exchange.rs`, the saved state in `snapshot.rs`.
 
 use crate::model::{
     Access, Causality, Events, Kind, LOG_CATEGORIES, Model, StepOutcome, Value, Variability,
@@ -48,36 +50,73 @@ impl FmiError {
 
 pub type FmiResult<T> = Result<T, FmiError>;
 
-/// States of the FMI 2.0 Co-Simulation state machine (sec. 4.2.4 of the standard).
-/// `stepInProgress` and `stepCanceled` never occur: doStep is synchronous.
+/// States of the FMI 2.0 Co-Simulation state machine (sec. 4.2.4 of the standard) and of
+/// the Model Exchange one (sec. 3.2.3: `EventMode`, `ContinuousTimeMode`). `stepInProgress`
+/// and `stepCanceled` never occur: doStep is synchronous.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Phase {
     Instantiated,
     InitializationMode,
     StepComplete,
     StepFailed,
+    EventMode,
+    ContinuousTimeMode,
     Terminated,
     Error,
+}
+
+impl Phase {
+    /// After a successful fmi2ExitInitializationMode, before fmi2Terminate.
+    pub fn initialized(self) -> bool {
+        matches!(
+            self,
+            StepComplete | StepFailed | EventMode | ContinuousTimeMode
+        )
+    }
+}
+
+/// The interface an instance was created for (fmi2Instantiate's fmuType).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Interface {
+    ModelExchange,
+    CoSimulation,
+}
+
+impl Interface {
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::ModelExchange => "Model Exchange",
+            Interface::CoSimulation => "Co-Simulation",
+        }
+    }
 }
 
 use Phase::*;
 
 mod errors;
+mod model_exchange;
+mod snapshot;
+
+pub use model_exchange::{check_model_exchange, state_layout};
+pub use snapshot::Snapshot;
 
 pub(crate) use errors::{Refusal, SetFailure};
 use errors::{not_finite, refusal_error, unknown_reference, wrong_type};
 
-/// Where each group of calls is legal (the table of sec. 4.2.4).
+/// Where each group of calls is legal (the tables of sec. 4.2.4 and 3.2.3; the phases of
+/// one interface never occur in an instance of the other).
 pub mod allowed {
     use super::Phase::{self, *};
     pub const SETUP: &[Phase] = &[Instantiated];
     pub const EXIT_INIT: &[Phase] = &[InitializationMode];
-    pub const TERMINATE: &[Phase] = &[StepComplete, StepFailed];
+    pub const TERMINATE: &[Phase] = &[StepComplete, StepFailed, EventMode, ContinuousTimeMode];
     pub const RESET: &[Phase] = &[
         Instantiated,
         InitializationMode,
         StepComplete,
         StepFailed,
+        EventMode,
+        ContinuousTimeMode,
         Terminated,
         Error,
     ];
@@ -85,80 +124,56 @@ pub mod allowed {
         InitializationMode,
         StepComplete,
         StepFailed,
+        EventMode,
+        ContinuousTimeMode,
         Terminated,
         Error,
     ];
-    pub const SET: &[Phase] = &[Instantiated, InitializationMode, StepComplete];
+    pub const SET: &[Phase] = &[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        EventMode,
+        ContinuousTimeMode,
+    ];
     pub const FMU_STATE: &[Phase] = RESET;
     pub const DO_STEP: &[Phase] = &[StepComplete];
     pub const STATUS: &[Phase] = &[StepComplete, StepFailed, Terminated];
     pub const INPUT_DERIVATIVES: &[Phase] = SET;
     pub const OUTPUT_DERIVATIVES: &[Phase] = &[StepComplete, StepFailed, Terminated, Error];
     pub const DEBUG_LOGGING: &[Phase] = RESET;
-}
-
-/// A saved FMU state: everything that determines the future of the instance.
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-pub struct Snapshot<M> {
-    pub phase: Phase,
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
-    pub last_successful_time: f64,
-    pub model: M,
-}
-
-impl<M: Model> Snapshot<M> {
-    /// Checks a snapshot decoded from bytes for what an instance can never be in: times
-    /// that are not finite or out of order, a settable variable that is not finite or
-    /// outside its declared range (what `set` refuses), and whatever the model refuses
-    /// ([`Model::validate_restored`]). (Outputs are not checked: fmi2GetReal refuses a
-    /// non-finite one anyway, and a valid state can have one for extreme inputs.)
-    pub fn validate(&self) -> Result<(), String> {
-        let (t, t0, last) = (self.time, self.start_time, self.last_successful_time);
-        if !(t.is_finite() && t0.is_finite() && last.is_finite()) {
-            return Err(format!(
-                "time = {t}, startTime = {t0}, lastSuccessfulTime = {last} must be finite"
-            ));
-        }
-        if !(t0 <= t && last <= t) {
-            return Err(format!(
-                "time = {t} is before startTime = {t0} or lastSuccessfulTime = {last}"
-            ));
-        }
-        if matches!(self.phase, Instantiated | InitializationMode) && t != t0 {
-            return Err(format!(
-                "time = {t} differs from startTime = {t0} before initialization"
-            ));
-        }
-        if let Some(stop) = self.stop_time
-            && !(stop.is_finite() && t <= stop + 1e-9 * (1.0 + stop.abs()))
-        {
-            return Err(format!("time = {t} is after stopTime = {stop}"));
-        }
-        for var in M::variables().iter().filter(|v| v.value.settable()) {
-            let x = match &var.value {
-                Value::Real(a) => (a.get)(&self.model),
-                Value::Integer(a) => f64::from((a.get)(&self.model)),
-                _ => continue,
-            };
-            let in_range = var.min.is_none_or(|m| x >= m) && var.max.is_none_or(|m| x <= m);
-            if !(x.is_finite() && in_range) {
-                return Err(format!(
-                    "\"{}\" = {x} is not a value it can be set to",
-                    var.name
-                ));
-            }
-        }
-        let initialized = matches!(self.phase, StepComplete | StepFailed | Terminated);
-        self.model.validate_restored(initialized)
-    }
+    /// fmi2GetDirectionalDerivative, both interfaces: where the values can be read.
+    pub const DIRECTIONAL: &[Phase] = GET;
+    // Model Exchange only (sec. 3.2.3).
+    pub const ENTER_EVENT_MODE: &[Phase] = &[EventMode, ContinuousTimeMode];
+    pub const NEW_DISCRETE_STATES: &[Phase] = &[EventMode];
+    pub const ENTER_CONTINUOUS_TIME_MODE: &[Phase] = &[EventMode];
+    pub const COMPLETED_INTEGRATOR_STEP: &[Phase] = &[ContinuousTimeMode];
+    pub const SET_TIME: &[Phase] = &[EventMode, ContinuousTimeMode];
+    pub const SET_CONTINUOUS_STATES: &[Phase] = &[ContinuousTimeMode];
+    pub const GET_STATES: &[Phase] = &[
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ];
+    pub const GET_EVENT_INDICATORS: &[Phase] = GET_STATES;
+    pub const GET_DERIVATIVES: &[Phase] = &[EventMode, ContinuousTimeMode, Terminated, Error];
+    pub const GET_NOMINALS: &[Phase] = &[
+        Instantiated,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ];
 }
 
 /// One instance of model `M`.
 pub struct Instance<M: Model> {
     pub name: String,
     model: M,
+    interface: Interface,
     phase: Phase,
     time: f64,
     start_time: f64,
@@ -194,10 +209,17 @@ const CAT_EVENTS: usize = 3;
 const CAT_CALLS: usize = 4;
 
 impl<M: Model> Instance<M> {
+    /// A Co-Simulation instance.
     pub fn new(name: &str, logging_on: bool) -> Self {
+        Self::new_for(name, logging_on, Interface::CoSimulation)
+    }
+
+    /// An instance for `interface` (the C layer has checked that the model provides it).
+    pub fn new_for(name: &str, logging_on: bool, interface: Interface) -> Self {
         Self {
             name: name.to_owned(),
             model: M::new(),
+            interface,
             phase: Instantiated,
             time: 0.0,
             start_time: 0.0,
@@ -215,6 +237,7 @@ impl<M: Model> Instance<M> {
         Self {
             name: M::info().model_identifier.to_owned(),
             model,
+            interface: Interface::CoSimulation,
             phase: StepComplete,
             time: 0.0,
             start_time: 0.0,
@@ -234,6 +257,10 @@ impl<M: Model> Instance<M> {
 
     pub fn phase(&self) -> Phase {
         self.phase
+    }
+
+    pub fn interface(&self) -> Interface {
+        self.interface
     }
 
     pub fn time(&self) -> f64 {
@@ -274,6 +301,35 @@ impl<M: Model> Instance<M> {
         } else {
             Err(self.not_allowed(function, phases))
         }
+    }
+
+    /// [`require`](Self::require) for a Co-Simulation function: an error on a Model
+    /// Exchange instance.
+    #[inline]
+    pub fn require_cs(&self, function: &str, phases: &[Phase]) -> FmiResult<()> {
+        self.require_interface(function, Interface::CoSimulation)?;
+        self.require(function, phases)
+    }
+
+    /// Checks that the instance was created for `interface`, the only one `function`
+    /// belongs to.
+    #[inline]
+    pub fn require_interface(&self, function: &str, interface: Interface) -> FmiResult<()> {
+        if self.interface == interface {
+            Ok(())
+        } else {
+            Err(self.wrong_interface(function, interface))
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn wrong_interface(&self, function: &str, interface: Interface) -> FmiError {
+        FmiError::error(format!(
+            "{function} is a {} function: this instance was instantiated for {}",
+            interface.name(),
+            self.interface.name()
+        ))
     }
 
     #[cold]
@@ -351,12 +407,25 @@ impl<M: Model> Instance<M> {
     /// The work of fmi2ExitInitializationMode once the call is legal: [`Model::initialize`]
     /// on a copy, kept only if it succeeds; the model's message otherwise.
     pub(crate) fn initialize_model(&mut self) -> Result<(), String> {
-        let mut model = self.model.clone();
-        model.initialize(self.start_time)?;
-        self.model = model;
-        self.phase = StepComplete;
+        self.model = self.initialized_model()?;
+        self.phase = match self.interface {
+            Interface::CoSimulation => StepComplete,
+            Interface::ModelExchange => EventMode,
+        };
         self.dirty = true;
         Ok(())
+    }
+
+    /// A copy of the model as fmi2ExitInitializationMode leaves it:
+    /// [`Model::initialize`], and for Model Exchange [`Model::enter_model_exchange`].
+    fn initialized_model(&self) -> Result<M, String> {
+        let mut model = self.model.clone();
+        model.initialize(self.start_time)?;
+        if self.interface == Interface::ModelExchange {
+            model.enter_model_exchange()?;
+            model.update_outputs();
+        }
+        Ok(model)
     }
 
     pub fn terminate(&mut self) -> FmiResult<()> {
@@ -368,7 +437,7 @@ impl<M: Model> Instance<M> {
     pub fn reset(&mut self) -> FmiResult<()> {
         self.require("fmi2Reset", allowed::RESET)?;
         let log_on = self.log_on;
-        *self = Self::new(&self.name, false);
+        *self = Self::new_for(&self.name, false, self.interface);
         self.log_on = log_on;
         Ok(())
     }
@@ -501,7 +570,8 @@ impl<M: Model> Instance<M> {
         }
         let retune = match (var.causality, self.phase) {
             (Causality::Input, _) => false,
-            (Causality::Parameter, StepComplete) => {
+            (Causality::Parameter, ContinuousTimeMode) => return None,
+            (Causality::Parameter, StepComplete | EventMode) => {
                 if var.variability != Variability::Tunable {
                     return None;
                 }
@@ -555,10 +625,15 @@ impl<M: Model> Instance<M> {
             (Causality::Output | Causality::Local, _) => {
                 return Err(Refusal::NotSettable(var.causality));
             }
-            (Causality::Parameter, StepComplete) if var.variability != Variability::Tunable => {
+            (Causality::Parameter, StepComplete | EventMode)
+                if var.variability != Variability::Tunable =>
+            {
                 return Err(Refusal::FixedAfterInitialization);
             }
-            (Causality::Parameter, StepComplete) => true,
+            (Causality::Parameter, ContinuousTimeMode) => {
+                return Err(Refusal::ParameterInContinuousTimeMode);
+            }
+            (Causality::Parameter, StepComplete | EventMode) => true,
             _ => false,
         };
         let numeric = match value {
@@ -645,7 +720,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> FmiResult<Status> {
-        self.require("fmi2DoStep", allowed::DO_STEP)?;
+        self.require_cs("fmi2DoStep", allowed::DO_STEP)?;
         if !(h.is_finite() && h > 0.0) {
             return Err(FmiError::error(format!(
                 "fmi2DoStep: communicationStepSize = {h} must be finite and > 0"
@@ -713,7 +788,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn last_successful_time(&self) -> FmiResult<f64> {
-        self.require("fmi2GetRealStatus", allowed::STATUS)?;
+        self.require_cs("fmi2GetRealStatus", allowed::STATUS)?;
         Ok(self.last_successful_time)
     }
 
@@ -728,7 +803,7 @@ impl<M: Model> Instance<M> {
             "fmi2LastSuccessfulTime",
             "fmi2Terminated",
         ];
-        if let Err(e) = self.require(function, allowed::STATUS) {
+        if let Err(e) = self.require_cs(function, allowed::STATUS) {
             return e;
         }
         match KINDS.get(kind as usize) {
@@ -744,13 +819,14 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn terminated_status(&self) -> FmiResult<bool> {
-        self.require("fmi2GetBooleanStatus", allowed::STATUS)?;
+        self.require_cs("fmi2GetBooleanStatus", allowed::STATUS)?;
         Ok(false)
     }
 
     pub fn snapshot(&self) -> FmiResult<Snapshot<M>> {
         self.require("fmi2GetFMUstate", allowed::FMU_STATE)?;
         Ok(Snapshot {
+            interface: self.interface,
             phase: self.phase,
             time: self.time,
             start_time: self.start_time,
@@ -760,8 +836,21 @@ impl<M: Model> Instance<M> {
         })
     }
 
+    /// Refuses a state saved by an instance of the other interface.
+    pub fn check_interface_of(&self, function: &str, s: &Snapshot<M>) -> FmiResult<()> {
+        if s.interface == self.interface {
+            return Ok(());
+        }
+        Err(FmiError::error(format!(
+            "{function}: the state was saved by a {} instance, this one is {}",
+            s.interface.name(),
+            self.interface.name()
+        )))
+    }
+
     pub fn restore(&mut self, s: &Snapshot<M>) -> FmiResult<()> {
         self.require("fmi2SetFMUstate", allowed::FMU_STATE)?;
+        self.check_interface_of("fmi2SetFMUstate", s)?;
         self.phase = s.phase;
         self.time = s.time;
         self.start_time = s.start_time;

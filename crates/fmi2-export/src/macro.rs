@@ -1,5 +1,6 @@
-/// Exports the FMI 2.0 Co-Simulation C API (every `fmi2*` function of the common and
-/// Co-Simulation parts of the standard) for one [`Model`]. Use it once, in a `cdylib`
+/// Exports the FMI 2.0 C API (every `fmi2*` function of the common, Co-Simulation and
+/// Model Exchange parts of the standard) for one [`Model`]; the Model Exchange ones refuse
+/// to instantiate unless [`Model::model_exchange`] is `Some`. Use it once, in a `cdylib`
 /// crate: `fmi2_export::export_fmu!(my_crate::MyModel);`.
 ///
 /// The exported functions are items of the module that invokes the macro (named by
@@ -330,6 +331,98 @@ macro_rules! export_fmu {
             value: *mut $crate::ctypes::fmi2String,
         ) -> $crate::ctypes::fmi2Status {
             unsafe { $crate::abi::get_string_status::<$model>(c, kind, value) }
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi2EnterEventMode(
+            c: $crate::ctypes::fmi2Component,
+        ) -> $crate::ctypes::fmi2Status {
+            unsafe { $crate::abi::enter_event_mode::<$model>(c) }
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi2NewDiscreteStates(
+            c: $crate::ctypes::fmi2Component,
+            event_info: *mut $crate::ctypes::fmi2EventInfo,
+        ) -> $crate::ctypes::fmi2Status {
+            unsafe { $crate::abi::new_discrete_states::<$model>(c, event_info) }
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(
+            c: $crate::ctypes::fmi2Component,
+        ) -> $crate::ctypes::fmi2Status {
+            unsafe { $crate::abi::enter_continuous_time_mode::<$model>(c) }
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+            c: $crate::ctypes::fmi2Component,
+            no_prior: $crate::ctypes::fmi2Boolean,
+            enter_event_mode: *mut $crate::ctypes::fmi2Boolean,
+            terminate: *mut $crate::ctypes::fmi2Boolean,
+        ) -> $crate::ctypes::fmi2Status {
+            unsafe {
+                $crate::abi::completed_integrator_step::<$model>(
+                    c,
+                    no_prior,
+                    enter_event_mode,
+                    terminate,
+                )
+            }
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi2SetTime(
+            c: $crate::ctypes::fmi2Component,
+            time: $crate::ctypes::fmi2Real,
+        ) -> $crate::ctypes::fmi2Status {
+            unsafe { $crate::abi::set_time::<$model>(c, time) }
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi2SetContinuousStates(
+            c: $crate::ctypes::fmi2Component,
+            x: *const $crate::ctypes::fmi2Real,
+            nx: usize,
+        ) -> $crate::ctypes::fmi2Status {
+            unsafe { $crate::abi::set_continuous_states::<$model>(c, x, nx) }
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi2GetDerivatives(
+            c: $crate::ctypes::fmi2Component,
+            derivatives: *mut $crate::ctypes::fmi2Real,
+            nx: usize,
+        ) -> $crate::ctypes::fmi2Status {
+            unsafe { $crate::abi::get_derivatives::<$model>(c, derivatives, nx) }
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi2GetEventIndicators(
+            c: $crate::ctypes::fmi2Component,
+            indicators: *mut $crate::ctypes::fmi2Real,
+            ni: usize,
+        ) -> $crate::ctypes::fmi2Status {
+            unsafe { $crate::abi::get_event_indicators::<$model>(c, indicators, ni) }
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi2GetContinuousStates(
+            c: $crate::ctypes::fmi2Component,
+            x: *mut $crate::ctypes::fmi2Real,
+            nx: usize,
+        ) -> $crate::ctypes::fmi2Status {
+            unsafe { $crate::abi::get_continuous_states::<$model>(c, x, nx) }
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+            c: $crate::ctypes::fmi2Component,
+            x_nominal: *mut $crate::ctypes::fmi2Real,
+            nx: usize,
+        ) -> $crate::ctypes::fmi2Status {
+            unsafe { $crate::abi::get_nominals_of_continuous_states::<$model>(c, x_nominal, nx) }
         }
     };
 }

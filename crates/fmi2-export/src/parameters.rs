@@ -272,7 +272,10 @@ fn refusal_kind(refusal: Refusal) -> ParameterErrorKind {
     match refusal {
         Refusal::WrongType { expected, got } => ParameterErrorKind::WrongType { expected, got },
         Refusal::NotSettable(causality) => ParameterErrorKind::NotAParameter { causality },
-        Refusal::FixedAfterInitialization => ParameterErrorKind::FixedAfterInitialization,
+        // retune sets on a Co-Simulation instance: no continuous-time mode there.
+        Refusal::FixedAfterInitialization | Refusal::ParameterInContinuousTimeMode => {
+            ParameterErrorKind::FixedAfterInitialization
+        }
         Refusal::NotFinite(_) => ParameterErrorKind::NotFinite,
         Refusal::OutOfRange { min, max, .. } => ParameterErrorKind::OutOfRange { min, max },
     }

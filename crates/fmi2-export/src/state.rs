@@ -19,7 +19,9 @@ use crate::instance::Snapshot;
 use crate::model::Model;
 
 pub const MAGIC: &[u8; 8] = b"JDFSTATE";
-pub const FORMAT_VERSION: u32 = 1;
+/// 2: the snapshot carries the interface (Model Exchange or Co-Simulation) and the
+/// phases of Model Exchange.
+pub const FORMAT_VERSION: u32 = 2;
 
 /// FNV-1a, 64 bit: the checksum of the format (the one of `jointdf-util`).
 pub use jointdf_util::fnv1a64;

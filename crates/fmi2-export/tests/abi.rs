@@ -90,20 +90,25 @@ fn own_c_types_match_the_official_headers() {
         align_of::<sys::fmi2CallbackFunctions>()
     );
     macro_rules! field {
-        ($($f:ident),*) => {$(
-            assert_eq!(
-                offset_of!(own::fmi2CallbackFunctions, $f),
-                offset_of!(sys::fmi2CallbackFunctions, $f),
-                stringify!($f)
-            );
+        ($s:ident: $($f:ident),*) => {$(
+            assert_eq!(offset_of!(own::$s, $f), offset_of!(sys::$s, $f), stringify!($f));
         )*};
     }
-    field!(
-        logger,
-        allocateMemory,
-        freeMemory,
-        stepFinished,
-        componentEnvironment
+    field!(fmi2CallbackFunctions: logger, allocateMemory, freeMemory, stepFinished, componentEnvironment);
+    assert_eq!(
+        size_of::<own::fmi2EventInfo>(),
+        size_of::<sys::fmi2EventInfo>()
+    );
+    assert_eq!(
+        align_of::<own::fmi2EventInfo>(),
+        align_of::<sys::fmi2EventInfo>()
+    );
+    field!(fmi2EventInfo: newDiscreteStatesNeeded, terminateSimulation,
+        nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged,
+        nextEventTimeDefined, nextEventTime);
+    assert_eq!(
+        own::fmi2Type_fmi2ModelExchange,
+        sys::fmi2Type_fmi2ModelExchange
     );
     assert_eq!(own::fmi2Status_fmi2Error, sys::fmi2Status_fmi2Error);
     assert_eq!(own::fmi2Status_fmi2Discard, sys::fmi2Status_fmi2Discard);

@@ -99,6 +99,16 @@ fn every_exported_symbol_has_the_type_of_the_official_headers() {
     let _: sys::fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
     let _: sys::fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
     let _: sys::fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+    let _: sys::fmi2EnterEventModeTYPE = Some(fmi2EnterEventMode);
+    let _: sys::fmi2NewDiscreteStatesTYPE = Some(fmi2NewDiscreteStates);
+    let _: sys::fmi2EnterContinuousTimeModeTYPE = Some(fmi2EnterContinuousTimeMode);
+    let _: sys::fmi2CompletedIntegratorStepTYPE = Some(fmi2CompletedIntegratorStep);
+    let _: sys::fmi2SetTimeTYPE = Some(fmi2SetTime);
+    let _: sys::fmi2SetContinuousStatesTYPE = Some(fmi2SetContinuousStates);
+    let _: sys::fmi2GetDerivativesTYPE = Some(fmi2GetDerivatives);
+    let _: sys::fmi2GetEventIndicatorsTYPE = Some(fmi2GetEventIndicators);
+    let _: sys::fmi2GetContinuousStatesTYPE = Some(fmi2GetContinuousStates);
+    let _: sys::fmi2GetNominalsOfContinuousStatesTYPE = Some(fmi2GetNominalsOfContinuousStates);
 }
 
 #[test]
@@ -129,6 +139,11 @@ fn the_symbols_reach_the_model() {
         assert_eq!(y, 6.0);
         assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), ok);
         assert_eq!(fmi2CancelStep(c), sys::fmi2Status_fmi2Error);
+        // Co-Simulation only: Model Exchange is refused at instantiation, its calls on a
+        // Co-Simulation instance are errors.
+        assert_eq!(fmi2EnterEventMode(c), sys::fmi2Status_fmi2Error);
         fmi2FreeInstance(c);
+        let me = fmi2Instantiate(c"p".as_ptr(), 0, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
+        assert!(me.is_null());
     }
 }

@@ -395,7 +395,7 @@ fuzz_model!(
 // Before the fix they were accepted, and the instance then returned NaN with fmi2OK
 // (found by the `*_resealed_garbage` properties).
 
-use fmi2_export::instance::{Phase, Snapshot};
+use fmi2_export::instance::{Interface, Phase, Snapshot};
 
 fn sealed<M: Model>(snapshot: &Snapshot<M>) -> Vec<u8> {
     fmi2_export::state::encode(snapshot, &fmi2_export::description::guid::<M>()).unwrap()
@@ -403,6 +403,7 @@ fn sealed<M: Model>(snapshot: &Snapshot<M>) -> Vec<u8> {
 
 fn stepping<M: Model>(model: M) -> Snapshot<M> {
     Snapshot {
+        interface: Interface::CoSimulation,
         phase: Phase::StepComplete,
         time: 1.0,
         start_time: 0.0,
@@ -444,6 +445,10 @@ fn regression_a_sealed_state_with_nan_parameters_or_times_is_refused() {
     let mut s = stepping(vsc);
     (s.phase, s.time, s.last_successful_time) = (Phase::Instantiated, 0.0, 0.0);
     assert_eq!(Fmu::<Vsc>::new("regression").load_bytes(&sealed(&s)), OK);
+    // a phase of Model Exchange in a Co-Simulation state
+    let mut s = stepping(Vsc::new());
+    s.phase = Phase::EventMode;
+    refused::<Vsc>(&sealed(&s), "does not exist in Co-Simulation");
 }
 
 #[test]

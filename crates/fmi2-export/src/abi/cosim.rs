@@ -1,27 +1,10 @@
 //! Co-Simulation: doStep, the status queries, and what this FMU does not support
-//! (directional and input/output derivatives, asynchronous steps).
+//! (input/output derivatives, asynchronous steps). Each refuses a Model Exchange instance.
 
 use super::call::{call, unsupported};
 use crate::ctypes::*;
-use crate::instance::{FmiError, FmiResult, Instance, Status};
+use crate::instance::{FmiError, FmiResult, Instance, Interface, Status};
 use crate::model::Model;
-
-pub unsafe extern "C" fn get_directional_derivative<M: Model>(
-    c: fmi2Component,
-    _vr_unknown: *const fmi2ValueReference,
-    _n_unknown: usize,
-    _vr_known: *const fmi2ValueReference,
-    _n_known: usize,
-    _dv_known: *const fmi2Real,
-    _dv_unknown: *mut fmi2Real,
-) -> fmi2Status {
-    const F: &str = "fmi2GetDirectionalDerivative";
-    unsafe {
-        call::<M>(c, F, |_| {
-            Err(unsupported(F, "providesDirectionalDerivative is false"))
-        })
-    }
-}
 
 // Co-Simulation
 
@@ -36,7 +19,7 @@ pub unsafe extern "C" fn set_real_input_derivatives<M: Model>(
     unsafe {
         call::<M>(c, F, |comp| {
             comp.inst
-                .require(F, crate::instance::allowed::INPUT_DERIVATIVES)?;
+                .require_cs(F, crate::instance::allowed::INPUT_DERIVATIVES)?;
             Err(unsupported(
                 F,
                 "canInterpolateInputs is false: inputs are held constant over a step",
@@ -56,7 +39,7 @@ pub unsafe extern "C" fn get_real_output_derivatives<M: Model>(
     unsafe {
         call::<M>(c, F, |comp| {
             comp.inst
-                .require(F, crate::instance::allowed::OUTPUT_DERIVATIVES)?;
+                .require_cs(F, crate::instance::allowed::OUTPUT_DERIVATIVES)?;
             Err(unsupported(F, "maxOutputDerivativeOrder is 0"))
         })
     }
@@ -79,7 +62,8 @@ pub unsafe extern "C" fn do_step<M: Model>(
 pub unsafe extern "C" fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
     const F: &str = "fmi2CancelStep";
     unsafe {
-        call::<M>(c, F, |_| {
+        call::<M>(c, F, |comp| {
+            comp.inst.require_interface(F, Interface::CoSimulation)?;
             Err(unsupported(
                 F,
                 "doStep is synchronous (canRunAsynchronuously is false)",

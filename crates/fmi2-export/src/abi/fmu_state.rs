@@ -178,6 +178,7 @@ pub unsafe extern "C" fn deserialize_fmu_state<M: Model>(
             let bytes = slice(buffer as *const u8, size, "serializedState", F)?;
             let snapshot = state::decode::<M>(bytes, &comp.guid)
                 .map_err(|m| FmiError::error(format!("{F}: {m}")))?;
+            comp.inst.check_interface_of(F, &snapshot)?;
             if (*state).is_null() {
                 *state = new_state(snapshot);
             } else {

@@ -8,7 +8,7 @@ use super::call::{call, component, cstr, emit, slice};
 use super::{Component, DEAD, INSTANCE_MAGIC};
 use crate::ctypes::*;
 use crate::description::cached_guid;
-use crate::instance::{FmiError, FmiResult, Instance, Status};
+use crate::instance::{FmiError, FmiResult, Instance, Interface, Status, check_model_exchange};
 use crate::model::Model;
 
 // Inquire platform and version, logging
@@ -87,11 +87,23 @@ pub unsafe extern "C" fn instantiate<M: Model>(
                 "fmi2Instantiate ({id}): instanceName must be a non-empty string"
             ));
         }
-        if fmu_type != fmi2Type_fmi2CoSimulation {
-            return fail(format!(
-                "fmi2Instantiate ({id}): fmuType {fmu_type} is not supported: this FMU is Co-Simulation only"
-            ));
-        }
+        let interface = match fmu_type {
+            t if t == fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
+            t if t == fmi2Type_fmi2ModelExchange => match check_model_exchange::<M>() {
+                Ok(_) => Interface::ModelExchange,
+                Err(why) => {
+                    return fail(format!(
+                        "fmi2Instantiate ({id}): fmuType fmi2ModelExchange is not supported: {why}"
+                    ));
+                }
+            },
+            _ => {
+                return fail(format!(
+                    "fmi2Instantiate ({id}): fmuType {fmu_type} is neither fmi2ModelExchange (0) \
+                     nor fmi2CoSimulation (1)"
+                ));
+            }
+        };
         let guid = cached_guid::<M>();
         // SAFETY: fmu_guid is a C string or NULL.
         match unsafe { cstr(fmu_guid) } {
@@ -108,7 +120,7 @@ pub unsafe extern "C" fn instantiate<M: Model>(
             magic: INSTANCE_MAGIC,
             logger,
             environment: env,
-            inst: Instance::new(name_str.unwrap_or("?"), logging_on != 0),
+            inst: Instance::new_for(name_str.unwrap_or("?"), logging_on != 0, interface),
             name: name.clone(),
             guid,
             strings: Vec::new(),

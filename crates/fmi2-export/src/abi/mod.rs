@@ -1,4 +1,5 @@
-//! The C ABI: one generic function per FMI 2.0 Co-Simulation entry point. The
+//! The C ABI: one generic function per FMI 2.0 entry point (common, Co-Simulation and
+//! Model Exchange). The
 //! [`export_fmu!`](crate::export_fmu) macro gives each its `fmi2*` symbol for one model.
 //!
 //! This is the only module of the project with `unsafe` code. Every function
@@ -11,7 +12,8 @@
 //! By concern: `call` the wrapper of every entry point (component and pointer checks,
 //! `catch_unwind`, logging), `lifecycle` instantiation, initialization and logging
 //! setup, `values` get and set, `fmu_state` saved and serialized states, `cosim`
-//! stepping, status and the unsupported derivatives. The `allow(unsafe_code)` below is
+//! stepping, status and the unsupported derivatives, `model_exchange` the Model Exchange
+//! calls and directional derivatives. The `allow(unsafe_code)` below is
 //! the crate's only one and covers this module tree.
 #![allow(unsafe_code)]
 #![allow(clippy::missing_safety_doc)]
@@ -26,11 +28,13 @@ mod call;
 mod cosim;
 mod fmu_state;
 mod lifecycle;
+mod model_exchange;
 mod values;
 
 pub use cosim::*;
 pub use fmu_state::*;
 pub use lifecycle::*;
+pub use model_exchange::*;
 pub use values::*;
 
 const INSTANCE_MAGIC: u64 = 0x4a44_4649_4e53_5432; // "JDFINST2"

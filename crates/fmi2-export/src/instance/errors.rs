@@ -49,6 +49,9 @@ pub(crate) enum Refusal {
     /// An output or a local.
     NotSettable(Causality),
     FixedAfterInitialization,
+    /// A parameter set in Model Exchange's continuous-time mode (tunable ones may be set
+    /// in event mode only, FMI 2.0 sec. 3.2.3).
+    ParameterInContinuousTimeMode,
     NotFinite(f64),
     OutOfRange {
         value: f64,
@@ -88,6 +91,10 @@ pub(super) fn refusal_error<M>(
         Refusal::FixedAfterInitialization => FmiError::error(format!(
             "{function}: \"{name}\" is a fixed parameter: it can only be set before \
              fmi2ExitInitializationMode"
+        )),
+        Refusal::ParameterInContinuousTimeMode => FmiError::error(format!(
+            "{function}: \"{name}\" is a parameter: in continuous-time mode it cannot be set \
+             (tunable parameters are set in event mode)"
         )),
         Refusal::NotFinite(x) => FmiError::error(format!(
             "{function}: \"{name}\" = {x} rejected: values must be finite"

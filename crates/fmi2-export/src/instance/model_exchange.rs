@@ -1,0 +1,321 @@
+//! The Model Exchange calls of an [`Instance`] (FMI 2.0 sec. 3.2): modes, time and
+//! states set by the importer, derivatives, event indicators and the event update, and
+//! fmi2GetDirectionalDerivative (both interfaces). The same rules as the Co-Simulation
+//! calls: the interface and the phase are checked first, then every argument, and a
+//! refused call changes nothing.
+
+use super::Phase::*;
+use super::{CAT_EVENTS, FmiError, FmiResult, Instance, Interface, Phase, Status, allowed};
+use crate::model::{Causality, EventUpdate, Events, Kind, Model, ModelExchangeInfo, Value};
+
+/// The continuous-state vector of `M`: for each variable that is the derivative of a
+/// state (`derivative_of`), in table order, the value references (state, derivative).
+/// An error names a derivative whose state does not exist, is no Real, or is already the
+/// state of another derivative.
+pub fn state_layout<M: Model>() -> Result<Vec<(u32, u32)>, String> {
+    let vars = M::variables();
+    let mut layout: Vec<(u32, u32)> = Vec::new();
+    for (d, var) in vars.iter().enumerate() {
+        let Some(state) = var.derivative_of else {
+            continue;
+        };
+        let s = vars.iter().position(|v| v.name == state).ok_or_else(|| {
+            format!(
+                "\"{}\": derivative of \"{state}\", no such variable",
+                var.name
+            )
+        })?;
+        if vars[s].value.kind() != Kind::Real || var.value.kind() != Kind::Real {
+            return Err(format!(
+                "\"{}\" and its state \"{state}\" must both be Reals",
+                var.name
+            ));
+        }
+        if layout.iter().any(|&(x, _)| x as usize == s) {
+            return Err(format!("\"{state}\" is the state of two derivatives"));
+        }
+        layout.push((s as u32, d as u32));
+    }
+    Ok(layout)
+}
+
+/// `M`'s Model Exchange declaration, checked against its variable table: the number of
+/// states is that of the derivatives of the table. What fmi2Instantiate checks before it
+/// creates a Model Exchange instance.
+pub fn check_model_exchange<M: Model>() -> Result<&'static ModelExchangeInfo, String> {
+    let info =
+        M::model_exchange().ok_or_else(|| "this FMU provides Co-Simulation only".to_owned())?;
+    let n = state_layout::<M>()?.len();
+    if n != info.number_of_states {
+        return Err(format!(
+            "internal error: the model declares {} continuous states, its variable table has \
+             {n} derivatives",
+            info.number_of_states
+        ));
+    }
+    Ok(info)
+}
+
+/// The Model Exchange declaration of an instance that exists (fmi2Instantiate checked it).
+fn info<M: Model>() -> &'static ModelExchangeInfo {
+    const NONE: ModelExchangeInfo = ModelExchangeInfo {
+        number_of_states: 0,
+        number_of_event_indicators: 0,
+        provides_directional_derivative: false,
+        completed_integrator_step_not_needed: true,
+    };
+    M::model_exchange().unwrap_or(&NONE)
+}
+
+fn check_len(function: &str, what: &str, n: usize, expected: usize) -> FmiResult<()> {
+    if n == expected {
+        Ok(())
+    } else {
+        Err(FmiError::error(format!(
+            "{function}: {what} has {n} elements, this FMU has {expected}"
+        )))
+    }
+}
+
+/// Refuses a value the model computed that is not finite (as fmi2GetReal does).
+fn check_finite(function: &str, what: &str, x: &[f64]) -> FmiResult<()> {
+    match x.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(FmiError::error(format!(
+            "{function}: {what}[{i}] = {} is not finite",
+            x[i]
+        ))),
+    }
+}
+
+impl<M: Model> Instance<M> {
+    /// [`require`](Self::require) for a Model Exchange function.
+    #[inline]
+    fn require_me(&self, function: &str, phases: &[Phase]) -> FmiResult<()> {
+        self.require_interface(function, Interface::ModelExchange)?;
+        self.require(function, phases)
+    }
+
+    /// Runs `f` on the model as it stands now; in initialization mode on a copy initialized
+    /// as fmi2ExitInitializationMode would (the values of the initialization), which is
+    /// dropped afterwards. The outputs are brought up to date first.
+    fn on_current_model<R>(
+        &mut self,
+        function: &str,
+        f: impl FnOnce(&mut M) -> Result<R, String>,
+    ) -> FmiResult<R> {
+        let result = if self.phase == InitializationMode {
+            self.initialized_model().and_then(|mut m| f(&mut m))
+        } else {
+            self.refresh();
+            f(&mut self.model)
+        };
+        result.map_err(|m| FmiError::error(format!("{function}: {m}")))
+    }
+
+    /// A model failure in a call that changes the model: the instance is in error.
+    fn failed(&mut self, function: &str, message: String) -> FmiError {
+        self.phase = Error;
+        FmiError::error(format!("{function} at t = {}: {message}", self.time))
+    }
+
+    pub fn enter_event_mode(&mut self) -> FmiResult<()> {
+        self.require_me("fmi2EnterEventMode", allowed::ENTER_EVENT_MODE)?;
+        self.phase = EventMode;
+        self.last_successful_time = self.time;
+        Ok(())
+    }
+
+    pub fn enter_continuous_time_mode(&mut self) -> FmiResult<()> {
+        self.require_me(
+            "fmi2EnterContinuousTimeMode",
+            allowed::ENTER_CONTINUOUS_TIME_MODE,
+        )?;
+        self.phase = ContinuousTimeMode;
+        Ok(())
+    }
+
+    /// fmi2NewDiscreteStates: [`Model::event_update`] at the current time and states.
+    /// A time event the model announces must lie at or after the current time.
+    pub fn new_discrete_states(&mut self) -> FmiResult<EventUpdate> {
+        const F: &str = "fmi2NewDiscreteStates";
+        self.require_me(F, allowed::NEW_DISCRETE_STATES)?;
+        let mut events = Events {
+            messages: Vec::new(),
+            enabled: self.log_on[CAT_EVENTS],
+        };
+        self.refresh();
+        let update = self.model.event_update(&mut events);
+        for m in events.messages {
+            self.pending_logs.push((Status::Ok, "logEvents", m));
+        }
+        self.dirty = true;
+        let update = update.map_err(|m| self.failed(F, m))?;
+        if let Some(te) = update.next_time_event
+            && !(te.is_finite() && te >= self.time)
+        {
+            let message = format!("the next time event {te} is not a finite time >= now");
+            return Err(self.failed(F, message));
+        }
+        Ok(update)
+    }
+
+    /// fmi2CompletedIntegratorStep: (enterEventMode, terminateSimulation). The time
+    /// reached becomes the earliest time fmi2SetTime accepts.
+    pub fn completed_integrator_step(&mut self) -> FmiResult<(bool, bool)> {
+        const F: &str = "fmi2CompletedIntegratorStep";
+        self.require_me(F, allowed::COMPLETED_INTEGRATOR_STEP)?;
+        self.refresh();
+        let enter = self
+            .model
+            .completed_integrator_step()
+            .map_err(|m| self.failed(F, m))?;
+        self.dirty = true;
+        self.last_successful_time = self.time;
+        Ok((enter, false))
+    }
+
+    /// fmi2SetTime: a finite time, not before the last event or completed integrator step
+    /// (an integrator may go back within its step, not behind it), not after stopTime.
+    pub fn set_time(&mut self, t: f64) -> FmiResult<()> {
+        const F: &str = "fmi2SetTime";
+        self.require_me(F, allowed::SET_TIME)?;
+        let floor = self.last_successful_time;
+        if !(t.is_finite() && t >= floor) {
+            return Err(FmiError::error(format!(
+                "{F}: time = {t} must be finite and not before {floor}, the time of the last \
+                 event or completed integrator step"
+            )));
+        }
+        if let Some(stop) = self.stop_time
+            && t > stop + 1e-9 * (1.0 + stop.abs())
+        {
+            return Err(FmiError::error(format!(
+                "{F}: time = {t} is after stopTime = {stop}"
+            )));
+        }
+        self.time = t;
+        self.model.set_time(t);
+        self.dirty = true;
+        Ok(())
+    }
+
+    /// fmi2SetContinuousStates: all finite, as many as the model has; the model may refuse
+    /// them (then its previous states are kept).
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> FmiResult<()> {
+        const F: &str = "fmi2SetContinuousStates";
+        self.require_me(F, allowed::SET_CONTINUOUS_STATES)?;
+        check_len(F, "x", x.len(), info::<M>().number_of_states)?;
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(FmiError::error(format!(
+                "{F}: x[{i}] = {} rejected: states must be finite",
+                x[i]
+            )));
+        }
+        let mut model = self.model.clone();
+        model
+            .set_continuous_states(x)
+            .map_err(|m| FmiError::error(format!("{F}: {m}; the old states are kept")))?;
+        self.model = model;
+        self.dirty = true;
+        Ok(())
+    }
+
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> FmiResult<()> {
+        const F: &str = "fmi2GetDerivatives";
+        self.require_me(F, allowed::GET_DERIVATIVES)?;
+        check_len(F, "derivatives", dx.len(), info::<M>().number_of_states)?;
+        self.on_current_model(F, |m| m.derivatives(dx))?;
+        check_finite(F, "derivatives", dx)
+    }
+
+    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> FmiResult<()> {
+        const F: &str = "fmi2GetEventIndicators";
+        self.require_me(F, allowed::GET_EVENT_INDICATORS)?;
+        let n = info::<M>().number_of_event_indicators;
+        check_len(F, "eventIndicators", z.len(), n)?;
+        self.on_current_model(F, |m| m.event_indicators(z))?;
+        check_finite(F, "eventIndicators", z)
+    }
+
+    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> FmiResult<()> {
+        const F: &str = "fmi2GetContinuousStates";
+        self.require_me(F, allowed::GET_STATES)?;
+        check_len(F, "x", x.len(), info::<M>().number_of_states)?;
+        self.on_current_model(F, |m| {
+            m.continuous_states(x);
+            Ok(())
+        })?;
+        check_finite(F, "x", x)
+    }
+
+    pub fn get_nominals(&mut self, n: &mut [f64]) -> FmiResult<()> {
+        const F: &str = "fmi2GetNominalsOfContinuousStates";
+        self.require_me(F, allowed::GET_NOMINALS)?;
+        check_len(F, "x_nominal", n.len(), info::<M>().number_of_states)?;
+        n.fill(1.0);
+        self.model.nominals(n);
+        match n.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            None => Ok(()),
+            Some(i) => Err(FmiError::error(format!(
+                "{F}: internal error: nominal {i} = {} is not finite and > 0",
+                n[i]
+            ))),
+        }
+    }
+
+    /// fmi2GetDirectionalDerivative (both interfaces): knowns are states or inputs,
+    /// unknowns derivatives or outputs, all Reals; the seed finite.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> FmiResult<()> {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        if !M::model_exchange().is_some_and(|i| i.provides_directional_derivative) {
+            return Err(FmiError::error(format!(
+                "{F} is not supported by this FMU: providesDirectionalDerivative is false"
+            )));
+        }
+        self.require(F, allowed::DIRECTIONAL)?;
+        check_len(F, "dvKnown", dv_known.len(), knowns.len())?;
+        check_len(F, "dvUnknown", dv_unknown.len(), unknowns.len())?;
+        let layout = state_layout::<M>().map_err(|m| FmiError::error(format!("{F}: {m}")))?;
+        let vars = M::variables();
+        let role = |vr: u32, known: bool| -> FmiResult<()> {
+            let var = self.lookup(F, vr)?;
+            let ok = matches!(var.value, Value::Real(_))
+                && if known {
+                    var.causality == Causality::Input || layout.iter().any(|&(s, _)| s == vr)
+                } else {
+                    var.causality == Causality::Output || var.derivative_of.is_some()
+                };
+            if ok {
+                Ok(())
+            } else {
+                Err(FmiError::error(format!(
+                    "{F}: \"{}\" (value reference {vr}) cannot be {}",
+                    vars[vr as usize].name,
+                    if known {
+                        "a known: knowns are Real states or inputs"
+                    } else {
+                        "an unknown: unknowns are Real derivatives or outputs"
+                    }
+                )))
+            }
+        };
+        for &vr in knowns {
+            role(vr, true)?;
+        }
+        for &vr in unknowns {
+            role(vr, false)?;
+        }
+        check_finite(F, "dvKnown", dv_known)?;
+        self.on_current_model(F, |m| {
+            m.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
+        })?;
+        check_finite(F, "dvUnknown", dv_unknown)
+    }
+}

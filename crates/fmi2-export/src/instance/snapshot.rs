@@ -1,0 +1,78 @@
+//! A saved FMU state ([`Snapshot`]) and the checks of one decoded from bytes.
+
+use super::Phase::{self, *};
+use super::{Interface, Model};
+use crate::model::Value;
+
+/// A saved FMU state: everything that determines the future of the instance.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Snapshot<M> {
+    pub interface: Interface,
+    pub phase: Phase,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub last_successful_time: f64,
+    pub model: M,
+}
+
+impl<M: Model> Snapshot<M> {
+    /// Checks a snapshot decoded from bytes for what an instance can never be in: times
+    /// that are not finite or out of order, a settable variable that is not finite or
+    /// outside its declared range (what `set` refuses), and whatever the model refuses
+    /// ([`Model::validate_restored`]), a phase of the other interface. (Outputs are not checked: fmi2GetReal refuses a
+    /// non-finite one anyway, and a valid state can have one for extreme inputs.)
+    pub fn validate(&self) -> Result<(), String> {
+        let foreign = match self.interface {
+            Interface::CoSimulation => matches!(self.phase, EventMode | ContinuousTimeMode),
+            Interface::ModelExchange => matches!(self.phase, StepComplete | StepFailed),
+        };
+        if self.interface == Interface::ModelExchange && M::model_exchange().is_none() {
+            return Err("a Model Exchange state of a Co-Simulation-only FMU".into());
+        }
+        if foreign {
+            return Err(format!(
+                "phase {:?} does not exist in {}",
+                self.phase,
+                self.interface.name()
+            ));
+        }
+        let (t, t0, last) = (self.time, self.start_time, self.last_successful_time);
+        if !(t.is_finite() && t0.is_finite() && last.is_finite()) {
+            return Err(format!(
+                "time = {t}, startTime = {t0}, lastSuccessfulTime = {last} must be finite"
+            ));
+        }
+        if !(t0 <= t && last <= t) {
+            return Err(format!(
+                "time = {t} is before startTime = {t0} or lastSuccessfulTime = {last}"
+            ));
+        }
+        if matches!(self.phase, Instantiated | InitializationMode) && t != t0 {
+            return Err(format!(
+                "time = {t} differs from startTime = {t0} before initialization"
+            ));
+        }
+        if let Some(stop) = self.stop_time
+            && !(stop.is_finite() && t <= stop + 1e-9 * (1.0 + stop.abs()))
+        {
+            return Err(format!("time = {t} is after stopTime = {stop}"));
+        }
+        for var in M::variables().iter().filter(|v| v.value.settable()) {
+            let x = match &var.value {
+                Value::Real(a) => (a.get)(&self.model),
+                Value::Integer(a) => f64::from((a.get)(&self.model)),
+                _ => continue,
+            };
+            let in_range = var.min.is_none_or(|m| x >= m) && var.max.is_none_or(|m| x <= m);
+            if !(x.is_finite() && in_range) {
+                return Err(format!(
+                    "\"{}\" = {x} is not a value it can be set to",
+                    var.name
+                ));
+            }
+        }
+        let initialized = self.phase.initialized() || self.phase == Terminated;
+        self.model.validate_restored(initialized)
+    }
+}
