@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PID" guid="{42185634-cc9f-6687-a7c9-20a7589ea500}" description="Saturated PID controller of one robot joint" author="jointdf" version="0.1.0" generationTool="jointdf fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="PID" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="PID" guid="{83da99e0-6b49-a94b-29b4-9ab5907a9cc7}" description="Saturated PID controller of one robot joint" author="jointdf" version="0.1.0" generationTool="jointdf fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="PID" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
+  <CoSimulation modelIdentifier="PID" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
@@ -16,6 +17,9 @@
     </Unit>
     <Unit name="rad">
       <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="rad.s">
+      <BaseUnit s="1" rad="1"/>
     </Unit>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
@@ -66,13 +70,26 @@
     <ScalarVariable name="tau_max" valueReference="8" description="Torque saturation level" causality="parameter" variability="tunable">
       <Real start="10" unit="N.m" min="0"/>
     </ScalarVariable>
+    <!-- index 10 -->
+    <ScalarVariable name="integral" valueReference="9" description="Integral of the error e; the continuous state in Model Exchange (0 at the start)" causality="local" variability="continuous">
+      <Real unit="rad.s"/>
+    </ScalarVariable>
+    <!-- index 11 -->
+    <ScalarVariable name="der(integral)" valueReference="10" description="Derivative of the integral: e = q_ref - q" causality="local" variability="continuous">
+      <Real derivative="10" unit="rad"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="5" dependencies="1 2 3 4"/>
+      <Unknown index="5" dependencies="1 2 3 4 10"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="11" dependencies="1 3"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="5" dependencies="1 2 3 4 6 7 8 9"/>
+      <Unknown index="10" dependencies="6 7 8 9"/>
+      <Unknown index="11" dependencies="1 3 6 7 8 9"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

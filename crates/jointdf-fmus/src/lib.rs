@@ -33,6 +33,26 @@ pub(crate) fn check_magnitudes<M: fmi2_export::Model>(model: &M) -> Result<(), S
     Ok(())
 }
 
+/// fmi2GetDirectionalDerivative from the partial derivatives of a model, by variable
+/// name: `dv_unknown[i] = sum_j partial(unknown_i, known_j) dv_known[j]` (the export layer
+/// has checked the references and the lengths).
+pub(crate) fn directional_from_partials<M: fmi2_export::Model>(
+    unknowns: &[u32],
+    knowns: &[u32],
+    dv_known: &[f64],
+    dv_unknown: &mut [f64],
+    partial: impl Fn(&str, &str) -> f64,
+) {
+    let name = |vr: u32| M::variables()[vr as usize].name;
+    for (out, &u) in dv_unknown.iter_mut().zip(unknowns) {
+        *out = knowns
+            .iter()
+            .zip(dv_known)
+            .map(|(&k, dv)| partial(name(u), name(k)) * dv)
+            .sum();
+    }
+}
+
 /// One FMU of the project, for the build tool and the modelDescription tests.
 pub struct FmuSpec {
     pub model_identifier: &'static str,

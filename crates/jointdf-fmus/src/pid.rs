@@ -1,6 +1,8 @@
 //! The PID FMU: one joint's saturated PID, for comparison with the VSCs.
 
-use fmi2_export::{Causality::*, Events, Model, ModelInfo, StepOutcome, Variable};
+use fmi2_export::{
+    Causality::*, Events, Model, ModelExchangeInfo, ModelInfo, StepOutcome, Variable,
+};
 use jointdf_physics::controllers::{ErrorSignals, Pid, PidParams};
 use serde::{Deserialize, Serialize};
 
@@ -30,11 +32,12 @@ impl PidFmu {
     }
 }
 
-const INPUTS: &[&str] = &["q_ref", "dq_ref", "q", "dq"];
+/// What tau depends on: the inputs and, in Model Exchange, the state.
+const TAU_DEPENDS: &[&str] = &["q_ref", "dq_ref", "q", "dq", "integral"];
 
 type V = Variable<PidFmu>;
 
-static VARIABLES: [V; 9] = [
+static VARIABLES: [V; 11] = [
     V::real(
         "q_ref",
         Input,
@@ -73,7 +76,7 @@ static VARIABLES: [V; 9] = [
         |m| m.pid.tau(&m.params, m.errors()),
     )
     .unit("N.m")
-    .depends_on(INPUTS),
+    .depends_on(TAU_DEPENDS),
     V::real(
         "Kp",
         Parameter,
@@ -111,7 +114,51 @@ static VARIABLES: [V; 9] = [
     .unit("N.m")
     .range(Some(0.0), None)
     .tunable(),
+    // Model Exchange: the state and its derivative (after the table of Co-Simulation, whose
+    // value references they leave as they were).
+    V::real_local(
+        "integral",
+        "Integral of the error e; the continuous state in Model Exchange (0 at the start)",
+        |m| m.pid.integral,
+    )
+    .unit("rad.s"),
+    V::real_local(
+        "der(integral)",
+        "Derivative of the integral: e = q_ref - q",
+        |m| m.errors().e,
+    )
+    .unit("rad")
+    .derivative_of("integral")
+    .depends_on(&["q_ref", "q"]),
 ];
+
+static MODEL_EXCHANGE: ModelExchangeInfo = ModelExchangeInfo {
+    number_of_states: 1,
+    number_of_event_indicators: 0,
+    provides_directional_derivative: true,
+    completed_integrator_step_not_needed: true,
+};
+
+impl PidFmu {
+    /// d unknown / d known for the value references of `tau` or `der(integral)` (unknowns)
+    /// and of an input or `integral` (knowns): the gains where the torque is not saturated,
+    /// 0 where it is (`|u| > tau_max`).
+    fn partial(&self, unknown: &str, known: &str) -> f64 {
+        let p = &self.params;
+        let u = p.kp * self.errors().e + p.ki * self.pid.integral + p.kd * self.errors().de;
+        let linear = if u.abs() > p.tau_max { 0.0 } else { 1.0 };
+        match (unknown, known) {
+            ("tau", "q_ref") => linear * p.kp,
+            ("tau", "q") => -linear * p.kp,
+            ("tau", "dq_ref") => linear * p.kd,
+            ("tau", "dq") => -linear * p.kd,
+            ("tau", "integral") => linear * p.ki,
+            ("der(integral)", "q_ref") => 1.0,
+            ("der(integral)", "q") => -1.0,
+            _ => 0.0,
+        }
+    }
+}
 
 static INFO: ModelInfo = ModelInfo {
     model_identifier: "PID",
@@ -127,7 +174,10 @@ static INFO: ModelInfo = ModelInfo {
         <pre>tau = clamp(Kp e + Ki I + Kd e', -tau_max, tau_max),   I = integral of e</pre>\n\
         <p>The inputs are held constant over a communication step, so each doStep of length h \
         advances <code>I</code> by exactly <code>e h</code>; <code>I(start) = 0</code>. No \
-        anti-windup. Describing function in the linear range: <code>N(w) = Kp + j (Kd w - Ki / w)</code>.</p>",
+        anti-windup. Describing function in the linear range: <code>N(w) = Kp + j (Kd w - Ki / w)</code>.</p>\n\
+        <p>Model Exchange: one continuous state, <code>integral</code>, with derivative \
+        <code>der(integral) = e</code>; directional derivatives of <code>tau</code> and \
+        <code>der(integral)</code> (0 for <code>tau</code> where it is saturated).</p>",
 };
 
 impl Model for PidFmu {
@@ -174,5 +224,36 @@ impl Model for PidFmu {
         }
         self.pid.advance(e, h);
         Ok(StepOutcome::Done)
+    }
+
+    fn model_exchange() -> Option<&'static ModelExchangeInfo> {
+        Some(&MODEL_EXCHANGE)
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        x[0] = self.pid.integral;
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
+        self.pid.integral = x[0];
+        Ok(())
+    }
+
+    fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), String> {
+        dx[0] = self.errors().e;
+        Ok(())
+    }
+
+    fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        crate::directional_from_partials::<Self>(unknowns, knowns, dv_known, dv_unknown, |u, k| {
+            self.partial(u, k)
+        });
+        Ok(())
     }
 }

@@ -1,6 +1,8 @@
 //! The VSC FMU: one joint's variable structure controller (MODEL.md sec. 3).
 
-use fmi2_export::{Causality::*, Events, Model, ModelInfo, StepOutcome, Variable};
+use fmi2_export::{
+    Causality::*, Events, Model, ModelExchangeInfo, ModelInfo, StepOutcome, Variable,
+};
 use jointdf_physics::controllers::{ErrorSignals, SurfaceOrder, VscParams};
 use serde::{Deserialize, Serialize};
 
@@ -24,7 +26,39 @@ impl Vsc {
         self.params.validate().map_err(|e| e.to_string())?;
         crate::check_magnitudes(self)
     }
+
+    /// d unknown / d known for `tau` or `sigma` and an input: the surface's coefficient of
+    /// the input (times K for tau, 0 where tau is saturated, `|K sigma| > tau_max`).
+    fn partial(&self, unknown: &str, known: &str) -> f64 {
+        let p = &self.params;
+        let (c_e, c_de, c_dde) = match p.order {
+            SurfaceOrder::First => (p.c, 1.0, 0.0),
+            SurfaceOrder::Second => (p.omega_n * p.omega_n, 2.0 * p.xi * p.omega_n, 1.0),
+        };
+        let d_sigma = match known {
+            "q_ref" => c_e,
+            "q" => -c_e,
+            "dq_ref" => c_de,
+            "dq" => -c_de,
+            "ddq_ref" => c_dde,
+            "ddq" => -c_dde,
+            _ => 0.0,
+        };
+        match unknown {
+            "sigma" => d_sigma,
+            "tau" if (p.k * p.sigma(self.errors())).abs() <= p.tau_max => p.k * d_sigma,
+            _ => 0.0,
+        }
+    }
 }
+
+/// Model Exchange: no state, no event indicator; the outputs are functions of the inputs.
+static MODEL_EXCHANGE: ModelExchangeInfo = ModelExchangeInfo {
+    number_of_states: 0,
+    number_of_event_indicators: 0,
+    provides_directional_derivative: true,
+    completed_integrator_step_not_needed: true,
+};
 
 const INPUTS: &[&str] = &["q_ref", "dq_ref", "ddq_ref", "q", "dq", "ddq"];
 
@@ -62,6 +96,9 @@ static INFO: ModelInfo = ModelInfo {
         <p>and torque <code>tau = clamp(K sigma, -tau_max, tau_max)</code>. The outputs depend \
         directly on the inputs (no internal state); the second-order surface needs the measured \
         acceleration, which closes an algebraic loop through the plant.</p>\n\
+        <p>Model Exchange: no continuous state and no event indicator (the outputs are \
+        functions of the inputs); directional derivatives of <code>tau</code> and \
+        <code>sigma</code> (0 for <code>tau</code> where it is saturated).</p>\n\
         <p>Describing function for <code>e = a cos(w t)</code>: \
         <code>N(a, w) = K P(jw) n_sat(K |P(jw)| a / tau_max)</code>, <code>P(s) = s + c</code> or \
         <code>s^2 + 2 xi omega_n s + omega_n^2</code>, <code>n_sat(x) = 1</code> for <code>x &lt;= 1</code>, \
@@ -95,5 +132,22 @@ impl Model for Vsc {
 
     fn do_step(&mut self, _t: f64, _h: f64, _events: &mut Events) -> Result<StepOutcome, String> {
         Ok(StepOutcome::Done)
+    }
+
+    fn model_exchange() -> Option<&'static ModelExchangeInfo> {
+        Some(&MODEL_EXCHANGE)
+    }
+
+    fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        crate::directional_from_partials::<Self>(unknowns, knowns, dv_known, dv_unknown, |u, k| {
+            self.partial(u, k)
+        });
+        Ok(())
     }
 }

@@ -95,6 +95,10 @@ fn round_trip<M: Model>() {
 /// Consistency rules of a variable table that the type system does not enforce.
 fn table_rules<M: Model>() {
     let table = M::variables();
+    if M::model_exchange().is_some() {
+        // The declared number of states is that of the table's derivatives.
+        fmi2_export::instance::check_model_exchange::<M>().unwrap();
+    }
     let defaults = M::new();
     for (i, v) in table.iter().enumerate() {
         assert!(
@@ -115,15 +119,16 @@ fn table_rules<M: Model>() {
         if let Value::Real(_) = v.value {
             assert!(v.unit.is_some(), "{} has no unit", v.name);
         }
+        // Dependencies are inputs, or (Model Exchange) continuous states.
+        let is_state = |name: &str| table.iter().any(|w| w.derivative_of == Some(name));
         for dep in v.depends_on {
             let d = table
                 .iter()
                 .find(|w| w.name == *dep)
                 .unwrap_or_else(|| panic!("{dep} unknown"));
-            assert_eq!(
-                d.causality,
-                fmi2_export::Causality::Input,
-                "{} depends on non-input {dep}",
+            assert!(
+                d.causality == fmi2_export::Causality::Input || is_state(dep),
+                "{} depends on {dep}, neither an input nor a state",
                 v.name
             );
         }
