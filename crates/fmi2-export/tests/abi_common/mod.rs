@@ -178,11 +178,23 @@ pub struct Fmu<T: Model = M> {
 
 impl<T: Model> Fmu<T> {
     pub fn new(name: &str) -> Self {
+        Self::new_as(name, sys::fmi2Type_fmi2CoSimulation)
+    }
+    /// An instance of interface `fmu_type` (fmi2ModelExchange or fmi2CoSimulation).
+    pub fn new_as(name: &str, fmu_type: sys::fmi2Type) -> Self {
         let cb = Box::new(callbacks());
         let n = CString::new(name).unwrap();
         let guid = CString::new(fmi2_export::description::guid::<T>()).unwrap();
         let c = unsafe {
-            abi::instantiate::<T>(n.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &*cb, 0, 0)
+            abi::instantiate::<T>(
+                n.as_ptr(),
+                fmu_type,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &*cb,
+                0,
+                0,
+            )
         };
         assert!(!c.is_null(), "instantiate failed: {:?}", messages(name));
         Self {
