@@ -64,11 +64,11 @@ EXPECTED_VARIABLES = {
         "tau_max": ("Real", "parameter", "tunable", "N.m"),
     },
 }
-# Outputs and the inputs they depend on directly (order is a parameter, so the VSC's
-# outputs depend on all six inputs).
+# Outputs and the inputs (and, for Model Exchange, the states) they depend on directly
+# (order is a parameter, so the VSC's outputs depend on all six inputs).
 EXPECTED_DEPENDENCIES = {
     "VSC": {"tau": set(VSC_INPUTS), "sigma": set(VSC_INPUTS)},
-    "PID": {"tau": set(PID_INPUTS)},
+    "PID": {"tau": set(PID_INPUTS) | {"integral"}},
 }
 
 

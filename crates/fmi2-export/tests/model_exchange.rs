@@ -314,11 +314,6 @@ fn misuse_table() {
             "must be finite",
         ),
         (
-            "after stop time",
-            |f| unsafe { abi::set_time::<Ball>(f.c, 11.0) },
-            "after stopTime",
-        ),
-        (
             "tunable parameter in CT",
             |f| f.set_real(5, 0.5),
             "in continuous-time mode it cannot be set",

@@ -176,7 +176,9 @@ impl<M: Model> Instance<M> {
     }
 
     /// fmi2SetTime: a finite time, not before the last event or completed integrator step
-    /// (an integrator may go back within its step, not behind it), not after stopTime.
+    /// (an integrator may go back within its step, not behind it). Not checked against
+    /// stopTime: integrators evaluate the derivatives past the end of the interval they
+    /// are asked for (CVode steps beyond and interpolates back, as fmpy runs it).
     pub fn set_time(&mut self, t: f64) -> FmiResult<()> {
         const F: &str = "fmi2SetTime";
         self.require_me(F, allowed::SET_TIME)?;
@@ -185,13 +187,6 @@ impl<M: Model> Instance<M> {
             return Err(FmiError::error(format!(
                 "{F}: time = {t} must be finite and not before {floor}, the time of the last \
                  event or completed integrator step"
-            )));
-        }
-        if let Some(stop) = self.stop_time
-            && t > stop + 1e-9 * (1.0 + stop.abs())
-        {
-            return Err(FmiError::error(format!(
-                "{F}: time = {t} is after stopTime = {stop}"
             )));
         }
         self.time = t;

@@ -53,7 +53,9 @@ impl<M: Model> Snapshot<M> {
                 "time = {t} differs from startTime = {t0} before initialization"
             ));
         }
+        // (Model Exchange: an integrator may evaluate past stopTime, see set_time.)
         if let Some(stop) = self.stop_time
+            && self.interface == Interface::CoSimulation
             && !(stop.is_finite() && t <= stop + 1e-9 * (1.0 + stop.abs()))
         {
             return Err(format!("time = {t} is after stopTime = {stop}"));
