@@ -1,7 +1,8 @@
-"""VSC and PID as Model Exchange FMUs (issue 19), through fmpy and fmutool.
+"""VSC and PID as Model Exchange FMUs (issue 19), through fmpy.
 
 - the packed FMUs declare <ModelExchange> with the same modelIdentifier as
-  <CoSimulation>, and fmpy's validator and fmutool -check accept them;
+  <CoSimulation> (one FMU, one modelDescription: fmpy's validator and fmutool -check of
+  test_fmus_description.py check the Model Exchange parts too);
 - fmpy's Model Exchange simulation (its own solver, CVode) of the PID with constant
   inputs gives the closed form of the integral, tau = sat(Kp e + Ki e t + Kd e');
 - the VSC as Model Exchange gives the same tau as the VSC as Co-Simulation for the same
@@ -12,20 +13,12 @@ Helpers: fmus_common.py (importing it skips this module when an FMU is missing).
 
 from __future__ import annotations
 
-import os
-import re
-import shutil
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from fmus_common import FMU_PATHS, VSC_INPUTS, assert_close, clamp, vsc_tau
 
 from fmpy import read_model_description, simulate_fmu  # after the FMU check above
-from fmpy.validation import validate_fmu
 
 CONTROLLERS = ["VSC", "PID"]
 
@@ -39,27 +32,6 @@ def test_model_exchange_is_declared_with_the_same_identifier(name):
     states = {"VSC": [], "PID": ["integral"]}[name]
     assert [d.variable.derivative.name for d in md.derivatives] == states
     assert md.numberOfEventIndicators == 0
-
-
-@pytest.mark.parametrize("name", CONTROLLERS)
-def test_validate_fmu_reports_no_problem(name):
-    problems = validate_fmu(str(FMU_PATHS[name]))
-    assert problems == [], f"validate_fmu({name}.fmu):\n" + "\n".join(problems)
-
-
-@pytest.mark.parametrize("name", CONTROLLERS)
-def test_fmutool_check_passes(name):
-    fmutool = Path(sys.executable).parent / "fmutool"
-    if not fmutool.exists():
-        fmutool = shutil.which("fmutool")
-    assert fmutool, "fmutool (fmu-manipulation-toolbox) is not installed in this environment"
-    proc = subprocess.run([str(fmutool), "-input", str(FMU_PATHS[name]), "-check"],
-                          capture_output=True, text=True, timeout=120,
-                          env={**os.environ, "NO_COLOR": "1"})
-    out = re.sub(r"\x1b\[[0-9;]*m", "", proc.stdout + proc.stderr)
-    errors = [line for line in out.splitlines() if line.startswith(("ERROR", "CRITICAL"))]
-    assert proc.returncode == 0, f"fmutool -check exited with {proc.returncode}:\n{out}"
-    assert not errors, "fmutool -check logged errors:\n" + "\n".join(errors)
 
 
 PID = dict(Kp=2.0, Ki=1.5, Kd=0.5, tau_max=10.0)
