@@ -19,6 +19,7 @@
 use crate::shoot::{Flow, FlowError};
 use jointdf_physics::controllers::{ErrorSignals, Pid, PidParams, SurfaceOrder, VscParams, sat};
 use jointdf_physics::ode::{Direction, MAX_EVENTS, OdeSystem};
+use jointdf_physics::robot::Outputs;
 use jointdf_physics::{JointModel, Robot, RobotParams};
 use serde_json::{Value, json};
 
@@ -270,6 +271,17 @@ impl SampledLoop {
         n: usize,
         mut each: impl FnMut(f64, [f64; 2], [f64; 2]),
     ) -> Result<Vec<f64>, FlowError> {
+        self.run_outputs(x, t0, n, |t, y, tau| each(t, y.q, tau))
+    }
+
+    /// [`run`](Self::run) with the arm's whole [`Outputs`] at every communication point.
+    pub fn run_outputs(
+        &self,
+        x: &[f64],
+        t0: f64,
+        n: usize,
+        mut each: impl FnMut(f64, &Outputs, [f64; 2]),
+    ) -> Result<Vec<f64>, FlowError> {
         let na = self.arm.dim();
         let mut robot = self.arm.robot(&x[..na], t0)?;
         let mut pid = [Pid::default(), Pid::default()];
@@ -283,7 +295,7 @@ impl SampledLoop {
         for s in 0..n {
             let t = t0 + s as f64 * self.h;
             let (tau, e) = self.torques(&robot, &pid);
-            each(t, robot.outputs(tau).q, tau);
+            each(t, &robot.outputs(tau), tau);
             robot
                 .advance(t0 + (s + 1) as f64 * self.h, tau)
                 .map_err(err)?;

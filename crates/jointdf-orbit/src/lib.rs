@@ -32,7 +32,16 @@
 //! torques, its own impacts), [`arm::SampledLoop`] (the co-simulated loop: torques held
 //! over `h`, the SOM's `ddq` loop solved at each communication point as the harness
 //! does), [`arm::ContinuousJoint`] (the controller inside the integration, one decoupled
-//! joint, the SOM loop solved exactly).
+//! joint, the SOM loop solved exactly); [`continuous_arm::ContinuousArm`] (the
+//! continuous-time loop of the whole arm, coupled or decoupled, rigid or flexible joints,
+//! each under its own controller).
+//!
+//! The sampled loop's cycle ([`sampled`]): not locked to the sampling grid, it is an
+//! invariant circle of the step map (quasi-periodic on a 2-torus of the augmented hybrid
+//! flow), not a fixed point of any return map; [`sampled_cycle`] measures it on a long run
+//! of the exact step map (mean period, fundamental, mean, drift) and its stability by the
+//! Lyapunov exponents of the `N`-step map (the circle's own exponent 0, the transverse
+//! ones negative when it attracts).
 //!
 //! # What the tests prove (tests/)
 //!
@@ -51,8 +60,16 @@
 //!   state, converges (return map on q = 0) to a stable orbit whose period (0.05829 s)
 //!   agrees with the simulation's to 1e-3; the sampled loop (h = 1 ms) simulated 10 s
 //!   oscillates with a period of 59.7 steps, not a whole number: its 60-step map has no
-//!   fixed point near and the Newton iteration stops with `Stalled` (tested as such:
-//!   the sampled orbit is the open item).
+//!   fixed point near and the Newton iteration stops with `Stalled` (tested as such).
+//! * `sampled.rs`: that sampled cycle by [`sampled_cycle`]: an invariant circle whose
+//!   mean period equals the one from the exact crossings of the held-torque flow (each
+//!   located inside its step on the Robot under that step's torque), tangent multiplier
+//!   1 and transverse ones below 1, and slower than the continuous loop's orbit (the
+//!   hold's lag).
+//! * `coupled.rs`: the continuous arm's accelerations are the Robot's (coupled, with
+//!   gravity, and decoupled); the sampled loop tends to it at first order in the step;
+//!   the coupled case's orbit (joint 2 flexible SOM-VSC, joint 1 rigid FOM-VSC) has the
+//!   period of the sampled loop at h = 20 us.
 //!
 //! # Limits (the [`Stop`] reason says which)
 //!
@@ -68,12 +85,15 @@
 #![forbid(unsafe_code)]
 
 pub mod arm;
+pub mod continuous_arm;
 pub mod floquet;
 pub mod fourier;
 pub mod ode_flow;
+pub mod sampled;
 pub mod shoot;
 
 pub use floquet::Multipliers;
 pub use fourier::{Fundamental, fundamental};
 pub use ode_flow::OdeFlow;
+pub use sampled::{CycleSettings, CycleStop, SampledCycle, sampled_cycle};
 pub use shoot::{Flow, FlowError, Orbit, Problem, Section, Settings, Stop, next_crossing, shoot};

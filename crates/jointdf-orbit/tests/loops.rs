@@ -3,36 +3,20 @@
 
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+
 use jointdf_orbit::arm::{ArmState, ContinuousJoint, Controller, JointOde, SampledLoop};
 use jointdf_orbit::{
     Flow, OdeFlow, Problem, Section, Settings, Stop, fundamental, next_crossing, shoot,
 };
 
-use jointdf_physics::controllers::{SurfaceOrder, VscParams};
-use jointdf_physics::{JointModel, Robot, RobotParams};
+use jointdf_physics::{Robot, RobotParams};
 
 fn params() -> RobotParams {
-    let mut p = RobotParams {
-        decoupled: true,
-        ..RobotParams::default()
-    };
-    p.joints[1].model = JointModel::Flexible;
-    p.q0 = [0.0, 0.3];
-    p.solver.rtol = 1e-10;
-    p.solver.atol = 1e-12;
-    p
+    common::flexible_joint2(true)
 }
 
-fn som() -> VscParams {
-    VscParams {
-        order: SurfaceOrder::Second,
-        k: 10.0,
-        tau_max: 10.0,
-        xi: 2.5,
-        omega_n: 10.0,
-        ..VscParams::default()
-    }
-}
+use common::som;
 
 /// Mean interval between upward crossings of the mean (linear interpolation) of `v`
 /// sampled at `times` (the offset drifts slowly, the cycle is fast).
