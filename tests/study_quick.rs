@@ -121,6 +121,31 @@ fn quick_study_reproduces_what_the_physics_guarantees() {
             }
         }
     }
+    // The sampled loop's cycle (a long run of the pure-Rust step map) is the cycle the
+    // FMU co-simulation settles on (a second implementation of the same sampled loop);
+    // the continuous-time orbit of the flexible SOM-VSC loop is faster (the hold's lag).
+    let flex = cases
+        .iter()
+        .find(|c| c["id"] == "j2-flexible-som-vsc-decoupled")
+        .expect("the flexible SOM case");
+    let orbits = flex["exact_orbits"].as_array().expect("exact_orbits");
+    assert_eq!(orbits.len(), 2, "continuous and sampled");
+    assert_eq!(orbits[0]["loop"], "continuous");
+    assert_eq!(orbits[0]["frequency"], flex["exact_orbit"]["frequency"]);
+    let sampled = &orbits[1];
+    assert_eq!(sampled["loop"], "sampled");
+    let (ws, wsim) = (
+        sampled["frequency"].as_f64().unwrap(),
+        flex["simulation"]["frequency"].as_f64().unwrap(),
+    );
+    assert!(
+        (ws - wsim).abs() < 1e-3 * wsim,
+        "sampled {ws} vs co-simulated {wsim}"
+    );
+    let gap = flex["sampling_gap"]["frequency"].as_f64().unwrap();
+    assert!(gap < -0.01 && gap > -0.05, "sampling gap {gap}");
+    assert!(sampled["points"].as_array().unwrap().len() >= 40);
+    assert!(out.join("phase-plane-exact-orbits.svg").exists());
     // The claims table is filled from the cases.
     let claims = r["claims"].as_array().expect("claims");
     assert_eq!(claims.len(), 5);

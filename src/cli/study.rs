@@ -89,6 +89,13 @@ pub struct CaseResult {
     /// (study/orbits.rs), or in `exact_orbit_note` why there is none.
     pub exact_orbit: Option<orbits::ExactOrbit>,
     pub exact_orbit_note: Option<String>,
+    /// Every loop's cycle found: the continuous-time orbit (as `exact_orbit`), then the
+    /// sampled loop's (torques held over each communication step); in
+    /// `sampled_orbit_note` why the sampled one is missing, in `sampling_gap` the
+    /// sampled cycle's frequency and amplitude relative to the continuous orbit's.
+    pub exact_orbits: Vec<orbits::ExactOrbit>,
+    pub sampled_orbit_note: Option<String>,
+    pub sampling_gap: Option<orbits::SamplingGap>,
     pub agreement: Agreement,
     pub seconds: f64,
 }
@@ -137,7 +144,7 @@ fn run_case(
     };
     let simulation = cosim::simulate(fmus, case).map_err(|e| format!("case {}: {e}", case.id))?;
     let agreement = judge::compare(case, &prediction, &simulation);
-    let (exact_orbit, exact_orbit_note) = orbits::for_case(case, &simulation);
+    let orbits = orbits::for_case(case, &simulation);
     Ok(CaseResult {
         id: case.id.clone(),
         groups: case.groups.clone(),
@@ -151,8 +158,11 @@ fn run_case(
         prediction,
         prediction_error,
         simulation,
-        exact_orbit,
-        exact_orbit_note,
+        exact_orbits: orbits.all(),
+        sampling_gap: orbits.gap(),
+        exact_orbit: orbits.continuous,
+        exact_orbit_note: orbits.continuous_note,
+        sampled_orbit_note: orbits.sampled_note,
         agreement,
         seconds: t0.elapsed().as_secs_f64(),
     })

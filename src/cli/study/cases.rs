@@ -225,6 +225,20 @@ impl Case {
             .map_err(|e| format!("{}: {e}", self.id))
     }
 
+    /// The other joint's controller: the same kind, at its defaults (a PID, or the
+    /// FOM-VSC).
+    pub(super) fn other_controller(&self) -> Controller {
+        match self.controller {
+            Controller::Pid { .. } => Controller::Pid {
+                kp: PidParams::default().kp,
+                ki: PidParams::default().ki,
+                kd: PidParams::default().kd,
+                tau_max: PidParams::default().tau_max,
+            },
+            _ => Controller::fom(),
+        }
+    }
+
     pub(super) fn scenario(&self, fmu_dir: &Path) -> Scenario {
         let robot: BTreeMap<String, Value> = self
             .robot_table()
@@ -233,16 +247,7 @@ impl Case {
             .collect();
         let j = self.joint;
         let under_test = self.controller.joint();
-        let other = match self.controller {
-            Controller::Pid { .. } => Controller::Pid {
-                kp: PidParams::default().kp,
-                ki: PidParams::default().ki,
-                kd: PidParams::default().kd,
-                tau_max: PidParams::default().tau_max,
-            }
-            .joint(),
-            _ => Controller::fom().joint(),
-        };
+        let other = self.other_controller().joint();
         let joints = if j == 1 {
             [under_test, other]
         } else {

@@ -40,6 +40,10 @@ pub struct Simulation {
     /// The joint's last `[q, dq, qm, dqm]`: the seed of the exact-orbit search.
     #[serde(skip)]
     pub last_state: [f64; 4],
+    /// Both joints' last `[q, dq, qm, dqm]` (joint 1 first): the seed of the coupled
+    /// arm's and the sampled loop's orbits.
+    #[serde(skip)]
+    pub last_arm: [[f64; 4]; 2],
 }
 
 fn interface_class<S: serde::Serializer>(c: &Class, s: S) -> Result<S::Ok, S::Error> {
@@ -65,6 +69,11 @@ pub(super) fn simulate(fmus: &Fmus, case: &Case) -> Result<Simulation, String> {
         evidence: v.evidence,
         impacts: s.impacts.last().copied().unwrap_or(0),
         phase: s.e.iter().zip(&s.de).map(|(&e, &de)| (e, de)).collect(),
-        last_state: [&s.q, &s.dq, &s.qm, &s.dqm].map(|v| v.last().copied().unwrap_or(0.0)),
+        last_state: last(s),
+        last_arm: [last(&run.joints[0]), last(&run.joints[1])],
     })
+}
+
+fn last(s: &harness::JointSeries) -> [f64; 4] {
+    [&s.q, &s.dq, &s.qm, &s.dqm].map(|v| v.last().copied().unwrap_or(0.0))
 }

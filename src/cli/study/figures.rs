@@ -415,6 +415,7 @@ pub fn write_all(dir: &Path, results: &Results, quick: bool) -> Result<Figures, 
         "Phase planes of converging cases (Fig. 6)",
         charts::line_chart(&plot),
     )?;
+    exact_orbit_planes(&mut out, results)?;
     // Gain maps: DF prediction and simulation side by side.
     for (k, m) in results.gain_maps.iter().enumerate() {
         for (which, cells) in [
@@ -462,4 +463,52 @@ pub fn write_all(dir: &Path, results: &Results, quick: bool) -> Result<Figures, 
         }
     }
     Ok(out.figs)
+}
+
+/// The exact orbits over the simulated trajectories: one panel per case with an exact
+/// orbit (at most four, those with both loops' first), the co-simulation's last cycles, the continuous-time orbit and
+/// the sampled loop's cycle, each closed (results.json's `exact_orbits[].points`).
+fn exact_orbit_planes(out: &mut Out, results: &Results) -> Result<(), String> {
+    let mut panels = Vec::new();
+    // the cases with both loops' cycles first
+    let mut with: Vec<&CaseResult> = results
+        .cases
+        .iter()
+        .filter(|c| !c.exact_orbits.is_empty())
+        .collect();
+    with.sort_by_key(|c| std::cmp::Reverse(c.exact_orbits.len()));
+    for c in with.into_iter().take(4) {
+        let mut plot = charts::LinePlot::new(c.id.clone(), "e [rad]", "de/dt [rad/s]");
+        let ph = &c.simulation.phase;
+        let w = c.exact_orbits[0].frequency;
+        // the last three periods of the 1 ms samples
+        let n = ((3.0 * std::f64::consts::TAU / w / 1e-3) as usize).clamp(10, ph.len());
+        plot.series.push(charts::Series::new(
+            "co-simulation",
+            ph[ph.len() - n..].to_vec(),
+        ));
+        for o in &c.exact_orbits {
+            let mut pts: Vec<(f64, f64)> = o.points.iter().map(|p| (p[0], p[1])).collect();
+            if let Some(&first) = pts.first() {
+                pts.push(first);
+            }
+            let mut s = charts::Series::new(format!("{} loop, exact", o.r#loop), pts);
+            s.dashed = true;
+            plot.series.push(s);
+        }
+        panels.push(plot);
+    }
+    if panels.is_empty() {
+        return Ok(());
+    }
+    let row = charts::LineRow::new(
+        "Exact cycles over the co-simulated trajectories (continuous-time orbit, sampled loop's cycle)",
+        panels,
+    );
+    out.put(
+        true,
+        "phase-plane-exact-orbits.svg",
+        "Phase planes: the exact cycles over the co-simulations",
+        charts::line_chart_row(&row),
+    )
 }

@@ -1,32 +1,48 @@
 //! The study's exact-orbit stage: for a case whose co-simulation ends oscillating, the
-//! periodic orbit of the **continuous-time loop** (the controller inside the integration,
-//! the SOM-VSC's acceleration feedback solved exactly: the loop the paper and the DF
-//! describe), found by shooting on a Poincaré section (jointdf-orbit), seeded from the
-//! co-simulation's last state. Its period, fundamental amplitude and offset, and its
-//! stability from the Floquet multipliers, are the truth the DF prediction is judged
-//! against; the gap to the co-simulated cycle is what the 1 ms sampled loop adds.
+//! cycles of its two loops, seeded from the co-simulation's last state (jointdf-orbit):
 //!
-//! Reach: jointdf-orbit's continuous loop covers the decoupled rigid and flexible joints
-//! (`ContinuousJoint`); friction and backlash joints (stick/slip, impacts) and the
-//! coupled arm are not covered, and such cases get no orbit, with the reason.
+//! - the **continuous-time loop** (the controller inside the integration, the SOM-VSC's
+//!   acceleration feedback solved exactly: the loop the paper and the DF describe): its
+//!   periodic orbit by shooting on a Poincaré section (`q` of the joint under test at its
+//!   mean, rising), with the Floquet multipliers of the return map. The decoupled joint
+//!   (`ContinuousJoint`) and the coupled arm with both joints (`ContinuousArm`, the other
+//!   joint under its own controller), rigid or flexible joints;
+//! - the **sampled loop** as co-simulated (torques held over each 1 ms step,
+//!   `SampledLoop`, every joint model the physics crate has): its cycle is not locked to
+//!   the sampling, so it is an invariant circle of the step map, not a fixed point; it is
+//!   measured on a long run of the exact step map (`sampled_cycle`: mean period, the
+//!   fundamental amplitude, the mean and its drift, and the multipliers of the step map
+//!   over whole periods for the stability, on smooth joints only).
+//!
+//! The gap between the two (`SamplingGap`) is what the 1 ms hold adds. Every cost is
+//! capped (settling stretches, Newton iterations, the measured window).
 
 use jointdf::classify::Class;
 use jointdf_df::ControllerDf;
-use jointdf_orbit::arm::{ContinuousJoint, Controller as OrbitController, JointOde};
+use jointdf_orbit::arm::{
+    ArmState, ContinuousJoint, Controller as OrbitController, JointOde, SampledLoop,
+};
+use jointdf_orbit::continuous_arm::ContinuousArm;
 use jointdf_orbit::{
-    Flow, OdeFlow, Problem, Section, Settings, Stop, fundamental, next_crossing, shoot,
+    CycleSettings, CycleStop, Flow, OdeFlow, Problem, Section, Settings, Stop, fundamental,
+    next_crossing, sampled_cycle, shoot,
 };
 use jointdf_physics::robot::{JointModel, RobotParams};
 use serde::Serialize;
 
 use super::{Case, Simulation};
 
-/// An exact periodic orbit of the continuous-time loop.
+/// Points of an orbit kept for the phase-plane figures.
+const POINTS: usize = 48;
+
+/// An exact cycle of one loop.
 #[derive(Clone, Debug, Serialize)]
 pub struct ExactOrbit {
-    /// Which loop: "continuous".
+    /// Which loop: "continuous" or "sampled".
     pub r#loop: &'static str,
-    /// Why the search stopped (`converged` when an orbit was found).
+    /// Why the search stopped: `converged` (continuous: a periodic orbit found);
+    /// `invariant_circle` or `locked_N` (sampled: a settled cycle, not locked or locked to
+    /// `N` steps).
     pub stop: String,
     pub period: f64,
     /// rad/s.
@@ -34,38 +50,150 @@ pub struct ExactOrbit {
     /// The fundamental of `e = -q` (the DF's `a`) [rad], and the mean of `e`.
     pub amplitude: f64,
     pub offset: f64,
-    /// The largest modulus of the nontrivial Floquet multipliers.
+    /// The largest modulus of the nontrivial Floquet multipliers (continuous), or the
+    /// largest transverse multiplier per period of the step map (sampled); null when not
+    /// computed.
     pub max_multiplier: f64,
+    /// Stable (false also when not computed or not decided: see `stability_note`).
     pub stable: bool,
+    /// Newton iterations (continuous) or cycles measured (sampled).
     pub iterations: usize,
+    /// Sampled: communication steps per period.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steps_per_period: Option<f64>,
+    /// Sampled: `exp(lambda_1 T)`, the circle's own direction (1 when exact).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tangent_multiplier: Option<f64>,
+    /// Sampled: drift of the mean of `e` [rad/s] over the measured window.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drift: Option<f64>,
+    /// Why the stability is not computed or not decided, when it is not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stability_note: Option<String>,
+    /// `(e, e')` over one period (the phase-plane figures).
+    pub points: Vec<[f64; 2]>,
 }
 
-/// The exact-orbit stage for one case: an orbit when the co-simulation ends oscillating
-/// and the continuous loop covers the case, else the reason (`None, None` for a case that
-/// does not oscillate).
-pub fn for_case(case: &Case, sim: &Simulation) -> (Option<ExactOrbit>, Option<String>) {
+/// The sampled cycle against the continuous orbit: relative gaps `(sampled -
+/// continuous) / continuous`.
+#[derive(Clone, Debug, Serialize)]
+pub struct SamplingGap {
+    pub frequency: f64,
+    pub amplitude: f64,
+}
+
+/// The exact-orbit stage's result for one case.
+#[derive(Clone, Debug, Default)]
+pub struct CaseOrbits {
+    pub continuous: Option<ExactOrbit>,
+    pub continuous_note: Option<String>,
+    pub sampled: Option<ExactOrbit>,
+    pub sampled_note: Option<String>,
+}
+
+impl CaseOrbits {
+    /// The orbits found, continuous first.
+    pub fn all(&self) -> Vec<ExactOrbit> {
+        self.continuous
+            .iter()
+            .chain(&self.sampled)
+            .cloned()
+            .collect()
+    }
+
+    pub fn gap(&self) -> Option<SamplingGap> {
+        let (c, s) = (self.continuous.as_ref()?, self.sampled.as_ref()?);
+        Some(SamplingGap {
+            frequency: (s.frequency - c.frequency) / c.frequency,
+            amplitude: (s.amplitude - c.amplitude) / c.amplitude,
+        })
+    }
+}
+
+/// The exact-orbit stage for one case: both loops' cycles when the co-simulation ends
+/// oscillating, else the reasons (nothing for a case that does not oscillate).
+pub fn for_case(case: &Case, sim: &Simulation) -> CaseOrbits {
     if !matches!(
         sim.regime,
         Class::LimitCycle | Class::Drifting | Class::Irregular
     ) {
-        return (None, None);
+        return CaseOrbits::default();
     }
-    let found = case.robot_params().and_then(|p| {
-        let ctrl = case.controller.df()?;
-        let period = if sim.frequency.is_finite() && sim.frequency > 0.0 {
-            std::f64::consts::TAU / sim.frequency
-        } else {
-            f64::NAN
-        };
-        continuous_orbit(&p, case.joint - 1, &ctrl, sim.last_state, period)
-    });
-    match found {
+    let period = if sim.frequency.is_finite() && sim.frequency > 0.0 {
+        std::f64::consts::TAU / sim.frequency
+    } else {
+        f64::NAN
+    };
+    let setup = || -> Result<_, String> {
+        let p = case.robot_params()?;
+        let ctrl = orbit_controller(&case.controller.df()?)?;
+        let other = orbit_controller(&case.other_controller().df()?)?;
+        if !(period.is_finite() && period > 0.0) {
+            return Err("no simulated period to seed the search".into());
+        }
+        Ok((p, ctrl, other))
+    };
+    let (p, ctrl, other) = match setup() {
+        Ok(v) => v,
+        Err(e) => {
+            return CaseOrbits {
+                continuous_note: Some(e.clone()),
+                sampled_note: Some(e),
+                ..CaseOrbits::default()
+            };
+        }
+    };
+    let j = case.joint - 1;
+    let mut controllers = [other.clone(), other];
+    controllers[j] = ctrl.clone();
+    let continuous = if p.decoupled {
+        continuous_orbit(&p, j, ctrl, sim.last_state, period)
+    } else {
+        coupled_orbit(&p, j, controllers.clone(), sim.last_arm, period)
+    };
+    let sampled = sampled_orbit(&p, j, controllers, sim.last_arm, period, case.step);
+    let (continuous, continuous_note) = split(continuous);
+    let (sampled, sampled_note) = split(sampled);
+    CaseOrbits {
+        continuous,
+        continuous_note,
+        sampled,
+        sampled_note,
+    }
+}
+
+fn split(r: Result<ExactOrbit, String>) -> (Option<ExactOrbit>, Option<String>) {
+    match r {
         Ok(o) => (Some(o), None),
         Err(e) => (None, Some(e)),
     }
 }
 
-/// The continuous-time orbit near the co-simulation's end, or why there is none.
+fn orbit_controller(c: &ControllerDf) -> Result<OrbitController, String> {
+    match c {
+        ControllerDf::Vsc(v) => Ok(OrbitController::Vsc(v.clone())),
+        ControllerDf::Pid(_) => {
+            Err("PID: its integral state is not in the co-simulation's outputs".into())
+        }
+        _ => Err("not a VSC or PID loop".into()),
+    }
+}
+
+/// The free coordinates of the arm (ArmState's order) from both joints' `[q, dq, qm,
+/// dqm]`.
+fn arm_seed(p: &RobotParams, last: [[f64; 4]; 2]) -> Vec<f64> {
+    let mut x = Vec::new();
+    for (jp, [q, dq, qm, dqm]) in p.joints.iter().zip(last) {
+        x.extend([q, dq]);
+        if jp.model.has_separate_motor() {
+            x.extend([qm - q, dqm]);
+        }
+    }
+    x
+}
+
+/// The continuous-time orbit of the decoupled joint near the co-simulation's end, or why
+/// there is none.
 ///
 /// `params`: the arm as the FMU has it; `joint` 0 or 1 (decoupled); `seed`: the
 /// co-simulation's last `[q, dq, qm, dqm]` of that joint; `period`: the co-simulated
@@ -73,35 +201,46 @@ pub fn for_case(case: &Case, sim: &Simulation) -> (Option<ExactOrbit>, Option<St
 pub fn continuous_orbit(
     params: &RobotParams,
     joint: usize,
-    controller: &ControllerDf,
+    ctrl: OrbitController,
     seed: [f64; 4],
     period: f64,
 ) -> Result<ExactOrbit, String> {
-    if !params.decoupled {
-        return Err("coupled arm: no continuous-loop orbit (decoupled joints only)".into());
-    }
     if params.joints[joint].model != JointModel::Flexible {
         return Err(format!(
-            "{:?} joint: the continuous loop covers rigid and flexible joints only",
+            "{:?} joint: no continuous-time loop (the controller inside the Robot's \
+             integration with its impacts or sticking is not built); the sampled loop's \
+             cycle is measured",
             params.joints[joint].model
         ));
     }
-    if !(period.is_finite() && period > 0.0) {
-        return Err("no simulated period to seed the return time".into());
-    }
-    let ctrl = match controller {
-        ControllerDf::Vsc(v) => OrbitController::Vsc(v.clone()),
-        ControllerDf::Pid(_) => {
-            return Err("PID: its integral state is not in the co-simulation's outputs".into());
-        }
-        _ => return Err("not a VSC or PID loop".into()),
-    };
     let cj = ContinuousJoint::of(params, joint, ctrl).map_err(|e| e.0)?;
     let flow = OdeFlow::new(JointOde::<4>(cj), true);
     let [q, dq, qm, dqm] = seed;
-    let mut x = vec![q, dq, qm - q, dqm];
-    // Settle on the continuous loop's own cycle (the sampled loop's is close), then sample
-    // one more stretch for the mean of q, where the section is put.
+    return_orbit(&flow, vec![q, dq, qm - q, dqm], 0, period)
+}
+
+/// The continuous-time orbit of the coupled arm (both joints, each under its
+/// controller), or why there is none.
+fn coupled_orbit(
+    params: &RobotParams,
+    joint: usize,
+    controllers: [OrbitController; 2],
+    last: [[f64; 4]; 2],
+    period: f64,
+) -> Result<ExactOrbit, String> {
+    let ca = ContinuousArm::new(params, controllers, [0.0; 2]).map_err(|e| e.0)?;
+    let arm = ArmState::new(params.clone()).map_err(|e| e.0)?;
+    return_orbit(&ca, arm_seed(params, last), arm.q_index(joint), period)
+}
+
+/// Settles the flow on its own cycle (20 periods), puts the section at the mean of
+/// `x[qi]` (rising) and shoots on the return map.
+fn return_orbit(
+    flow: &dyn Flow,
+    mut x: Vec<f64>,
+    qi: usize,
+    period: f64,
+) -> Result<ExactOrbit, String> {
     let dt = period / 20.0;
     let settle = (20.0 * period).max(0.5);
     let mut t = 0.0;
@@ -112,19 +251,19 @@ pub fn continuous_orbit(
     let mut sum = 0.0;
     let n = 200;
     for _ in 0..n {
-        x = flow.advance(&x, t, period / 20.0).map_err(|e| e.0)?;
-        t += period / 20.0;
-        sum += x[0];
+        x = flow.advance(&x, t, dt).map_err(|e| e.0)?;
+        t += dt;
+        sum += x[qi];
     }
     let mean = sum / f64::from(n);
-    let section = Section::coordinate(4, 0, mean, 1);
+    let section = Section::coordinate(flow.dim(), qi, mean, 1);
     let Some((start, _)) =
-        next_crossing(&flow, &x, t, &section, 0.0, 4.0 * period, 0.05 * period).map_err(|e| e.0)?
+        next_crossing(flow, &x, t, &section, 0.0, 4.0 * period, 0.05 * period).map_err(|e| e.0)?
     else {
         return Err("the continuous loop does not cross the mean of q: no oscillation".into());
     };
     let orbit = shoot(
-        &flow,
+        flow,
         &Problem::Return {
             section,
             min_time: 0.1 * period,
@@ -134,6 +273,7 @@ pub fn continuous_orbit(
         &start,
         &Settings {
             fd_rel: 1e-7,
+            max_iterations: 15,
             ..Settings::default()
         },
     );
@@ -148,7 +288,14 @@ pub fn continuous_orbit(
         .multipliers
         .as_ref()
         .ok_or("no Floquet multipliers for the orbit")?;
-    let fu = fundamental(&flow, &orbit.x0, 0.0, orbit.period, 0, 512).map_err(|e| e.0)?;
+    let fu = fundamental(flow, &orbit.x0, 0.0, orbit.period, qi, 512).map_err(|e| e.0)?;
+    let mut points = Vec::with_capacity(POINTS);
+    let mut y = orbit.x0.clone();
+    for k in 0..POINTS {
+        points.push([-y[qi], -y[qi + 1]]);
+        let step = orbit.period / POINTS as f64;
+        y = flow.advance(&y, k as f64 * step, step).map_err(|e| e.0)?;
+    }
     Ok(ExactOrbit {
         r#loop: "continuous",
         stop,
@@ -160,5 +307,127 @@ pub fn continuous_orbit(
         max_multiplier: m.max_modulus,
         stable: m.stable,
         iterations: orbit.iterations,
+        steps_per_period: None,
+        tangent_multiplier: None,
+        drift: None,
+        stability_note: None,
+        points,
     })
+}
+
+/// The sampled loop's cycle from the co-simulation's last state (both joints), or why
+/// there is none.
+fn sampled_orbit(
+    params: &RobotParams,
+    joint: usize,
+    controllers: [OrbitController; 2],
+    last: [[f64; 4]; 2],
+    period: f64,
+    h: f64,
+) -> Result<ExactOrbit, String> {
+    // the FMU's arm, integrated 100 times tighter: the finite differences of the step
+    // map need it (at the FMU's rtol = 1e-8 the adaptive steps' noise spoils them)
+    let mut params = params.clone();
+    params.solver.rtol = params.solver.rtol.min(1e-10);
+    params.solver.atol = params.solver.atol.min(1e-12);
+    let params = &params;
+    let arm = ArmState::new(params.clone()).map_err(|e| e.0)?;
+    let smooth = params
+        .joints
+        .iter()
+        .all(|jp| matches!(jp.model, JointModel::Rigid | JointModel::Flexible));
+    // a decoupled joint's stability is its own coordinates'
+    let perturbed: Vec<usize> = if params.decoupled {
+        let start = if joint == 0 { 0 } else { arm.q_index(1) };
+        let len = if params.joints[joint].model.has_separate_motor() {
+            4
+        } else {
+            2
+        };
+        (start..start + len).collect()
+    } else {
+        Vec::new()
+    };
+    let lp = SampledLoop {
+        arm,
+        controllers,
+        reference: [0.0; 2],
+        h,
+    };
+    // a window of at most ~8 s of simulated time, 5 to 30 periods
+    let periods = (8.0 / period).clamp(5.0, 30.0) as usize;
+    let c = sampled_cycle(
+        &lp,
+        &arm_seed(params, last),
+        0.0,
+        &CycleSettings {
+            joint,
+            settle: 200,
+            periods,
+            period_guess: period,
+            stability: smooth,
+            perturbed,
+            ..CycleSettings::default()
+        },
+    );
+    let stop = match &c.stop {
+        CycleStop::InvariantCircle => "invariant_circle".to_owned(),
+        CycleStop::Locked(n) => format!("locked_{n}"),
+        CycleStop::Unsettled => {
+            return Err(format!(
+                "sampled loop not settled over {} cycles: period changes by {:.2e}, amplitude by {:.2e} between the window's halves",
+                c.cycles, c.period_change, c.amplitude_change
+            ));
+        }
+        CycleStop::NoOscillation => return Err("sampled loop: no oscillation".into()),
+        CycleStop::FlowFailed(e) => return Err(format!("sampled loop failed: {e}")),
+    };
+    let stride = (c.points.len() / POINTS).max(1);
+    Ok(ExactOrbit {
+        r#loop: "sampled",
+        stop,
+        period: c.period,
+        frequency: std::f64::consts::TAU / c.period,
+        amplitude: c.amplitude,
+        offset: -c.mean,
+        max_multiplier: c.max_multiplier.unwrap_or(f64::NAN),
+        stable: c.stable().unwrap_or(false),
+        iterations: c.cycles,
+        steps_per_period: Some(c.steps_per_period),
+        tangent_multiplier: c.tangent,
+        drift: Some(-c.drift),
+        stability_note: match (smooth, c.stable(), c.tangent) {
+            (false, _, _) => Some(
+                "not computed: impacts or sticking make the step map non-smooth at the \
+                 difference scale"
+                    .to_owned(),
+            ),
+            (true, None, Some(t)) => Some(format!(
+                "undecided: the largest transverse modulus {:.4} is within the map's error \
+                 |tangent - 1| = {:.4} of 1",
+                c.max_multiplier.unwrap_or(f64::NAN),
+                (t - 1.0).abs()
+            )),
+            _ => None,
+        },
+        points: c
+            .points
+            .iter()
+            .step_by(stride)
+            .map(|[q, dq]| [-q, -dq])
+            .collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arm_seed_follows_the_arm_state_order() {
+        let mut p = RobotParams::default();
+        p.joints[1].model = JointModel::Flexible;
+        let x = arm_seed(&p, [[1.0, 2.0, 1.0, 2.0], [3.0, 4.0, 3.5, 6.0]]);
+        assert_eq!(x, vec![1.0, 2.0, 3.0, 4.0, 0.5, 6.0]);
+    }
 }
