@@ -125,6 +125,48 @@ pub fn median(mut v: Vec<f64>) -> Option<f64> {
     Some(v[v.len() / 2])
 }
 
+/// The DF is "right" about an exact orbit when its nearest stable predicted cycle is
+/// within this relative frequency error ...
+pub const DF_FREQUENCY_TOL: f64 = 0.1;
+/// ... and this relative amplitude error.
+pub const DF_AMPLITUDE_TOL: f64 = 0.3;
+
+/// The DF's prediction against an exact orbit of frequency `w` and amplitude `a`: the
+/// stable predicted cycle nearest in frequency (on a log scale), its relative errors
+/// `((w_df - w) / w, (a_df - a) / a)`. Predictions are `(a, w, stable)`; `None` when none
+/// is stable (the DF misses the orbit).
+pub fn df_against_orbit(predicted: &[(f64, f64, bool)], a: f64, w: f64) -> Option<(f64, f64)> {
+    predicted
+        .iter()
+        .filter(|p| p.2)
+        .min_by(|x, y| {
+            let d = |p: &(f64, f64, bool)| (p.1 / w).ln().abs();
+            d(x).total_cmp(&d(y))
+        })
+        .map(|p| ((p.1 - w) / w, (p.0 - a) / a))
+}
+
+/// Whether the DF is right about one exact orbit: a stable cycle predicted within the
+/// tolerances ([`DF_FREQUENCY_TOL`], [`DF_AMPLITUDE_TOL`]).
+pub fn df_right(errors: Option<(f64, f64)>) -> bool {
+    errors.is_some_and(|(f, a)| f.abs() <= DF_FREQUENCY_TOL && a.abs() <= DF_AMPLITUDE_TOL)
+}
+
+/// "The DF predicts the limit cycles", judged against the exact continuous-time orbits:
+/// one fact per orbit, the DF's errors ([`df_against_orbit`]). Right for every orbit:
+/// confirmed; for some: partly confirmed; for none: refuted; no orbit: not decided.
+pub fn df_against_orbits(facts: &[Option<(f64, f64)>]) -> Verdict {
+    match (
+        all_of(facts, |e| df_right(*e)),
+        any_of(facts, |e| df_right(*e)),
+    ) {
+        (Some(true), _) => Verdict::Confirmed,
+        (_, Some(true)) => Verdict::PartlyConfirmed,
+        (Some(false), _) => Verdict::Refuted,
+        _ => Verdict::NotDecided,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -206,5 +248,31 @@ mod tests {
         assert_eq!(claim5(&[(0.3, 0.1)]), Refuted);
         assert_eq!(median(vec![3.0, 1.0, 2.0]), Some(2.0));
         assert_eq!(median(vec![]), None);
+    }
+
+    #[test]
+    fn df_against_orbits_decides_per_orbit() {
+        assert_eq!(df_against_orbits(&[]), NotDecided);
+        let right = Some((0.01, -0.1));
+        let off_w = Some((0.2, 0.0));
+        let off_a = Some((0.0, 0.5));
+        assert_eq!(df_against_orbits(&[right, right]), Confirmed);
+        assert_eq!(df_against_orbits(&[right, off_w]), PartlyConfirmed);
+        assert_eq!(df_against_orbits(&[right, None]), PartlyConfirmed);
+        assert_eq!(df_against_orbits(&[off_w, off_a, None]), Refuted);
+        assert!(!df_right(None));
+        // on the tolerances: right
+        assert!(df_right(Some((-DF_FREQUENCY_TOL, DF_AMPLITUDE_TOL))));
+    }
+
+    #[test]
+    fn df_against_orbit_takes_the_nearest_stable_prediction() {
+        // the unstable one at the orbit's frequency is not a prediction of it
+        let p = [(1.0, 100.0, false), (2.0, 50.0, true), (3.0, 190.0, true)];
+        let (f, a) = df_against_orbit(&p, 2.0, 100.0).unwrap();
+        // 50 and 190 rad/s: 190 is nearer on a log scale (ln 1.9 < ln 2)
+        assert!((f - 0.9).abs() < 1e-12 && (a - 0.5).abs() < 1e-12);
+        assert_eq!(df_against_orbit(&p[..1], 1.0, 100.0), None);
+        assert_eq!(df_against_orbit(&[], 1.0, 100.0), None);
     }
 }

@@ -77,7 +77,10 @@ fn claim1(cases: &[CaseResult]) -> Claim {
 }
 
 fn claim2(cases: &[CaseResult]) -> Claim {
-    let pid: Vec<&CaseResult> = cases.iter().filter(|c| c.in_group("friction_pid")).collect();
+    let pid: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.in_group("friction_pid"))
+        .collect();
     let mut lines = Vec::new();
     let mut intersects = Vec::new();
     for c in &pid {
@@ -141,7 +144,10 @@ fn claim2(cases: &[CaseResult]) -> Claim {
 }
 
 fn claim3(cases: &[CaseResult]) -> Claim {
-    let bl: Vec<&CaseResult> = cases.iter().filter(|c| c.in_group("backlash_eps")).collect();
+    let bl: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.in_group("backlash_eps"))
+        .collect();
     let mut rows = Vec::new();
     for ord in [1, 2] {
         let mut pts: Vec<&&CaseResult> = bl.iter().filter(|c| order(c) == ord).collect();
@@ -421,6 +427,7 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
                 .map_or(String::new(), |e| format!(" (prediction failed: {e})"))
         );
     }
+    s.push_str(&exact_orbits_section(&r.cases));
     let _ = writeln!(s, "\n## All cases\n");
     let _ = writeln!(
         s,
@@ -501,5 +508,186 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
          irregular, no frequency).\n- `results.json` holds every number of \
          this report."
     );
+    s
+}
+
+fn cycle(a: f64, w: f64) -> String {
+    format!("{} / {}", g(a), g(w))
+}
+
+/// The case's DF prediction against the exact cycle `o` ([`decide::df_against_orbit`]).
+fn df_against(c: &CaseResult, o: &super::orbits::ExactOrbit) -> Option<(f64, f64)> {
+    let pred: Vec<(f64, f64, bool)> = c
+        .prediction
+        .iter()
+        .map(|p| (p.amplitude, p.frequency, p.stable))
+        .collect();
+    decide::df_against_orbit(&pred, o.amplitude, o.frequency)
+}
+
+/// "Judged against the exact orbits": the DF, the continuous-time orbit, the sampled
+/// loop's cycle and the co-simulation side by side for every case with an orbit; the DF's
+/// verdict against the continuous-time orbits ([`decide::df_against_orbits`]); the gap
+/// the 1 ms hold adds.
+fn exact_orbits_section(cases: &[CaseResult]) -> String {
+    let mut s = String::new();
+    let with: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| !c.exact_orbits.is_empty() || c.exact_orbit_note.is_some())
+        .collect();
+    let _ = writeln!(
+        s,
+        "\n### Judged against the exact orbits\n\nThe continuous-time loop's periodic orbit \
+         (shooting on a Poincaré section, Floquet multipliers of the return map) is the loop the DF \
+         describes; the sampled loop's cycle (torques held over each 1 ms step, as co-simulated) is not \
+         locked to the sampling: an invariant circle of the step map, measured on a long run of it \
+         (mean period, fundamental, the multipliers of the step map over whole periods, the one along the circle excluded). \
+         Columns: a [rad] / w [rad/s]; |mu| the largest nontrivial (continuous) or transverse \
+         (sampled) multiplier per period.\n"
+    );
+    let facts: Vec<(&CaseResult, Option<(f64, f64)>)> = cases
+        .iter()
+        .filter_map(|c| {
+            let o = c.exact_orbit.as_ref()?;
+            Some((c, df_against(c, o)))
+        })
+        .collect();
+    let verdict = decide::df_against_orbits(&facts.iter().map(|f| f.1).collect::<Vec<_>>());
+    let right: Vec<String> = facts
+        .iter()
+        .filter(|f| decide::df_right(f.1))
+        .map(|f| format!("`{}`", f.0.id))
+        .collect();
+    let wrong: Vec<String> = facts
+        .iter()
+        .filter(|f| !decide::df_right(f.1))
+        .map(|f| match f.1 {
+            Some((fe, ae)) => format!("`{}` (w {}, a {})", f.0.id, pct(Some(fe)), pct(Some(ae))),
+            None => format!("`{}` (no stable cycle predicted)", f.0.id),
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "**The DF predicts the exact continuous-time orbits: {}** ({} orbits; right = the nearest stable \
+         predicted cycle within {:.0} % in frequency and {:.0} % in amplitude). Right: {}. Fails: {}.\n",
+        verdict.as_str(),
+        facts.len(),
+        100.0 * decide::DF_FREQUENCY_TOL,
+        100.0 * decide::DF_AMPLITUDE_TOL,
+        if right.is_empty() {
+            "none".into()
+        } else {
+            right.join(", ")
+        },
+        if wrong.is_empty() {
+            "none".into()
+        } else {
+            wrong.join(", ")
+        },
+    );
+    // where no continuous orbit is computed, the sampled cycle is the exact cycle there is
+    let sampled_only: Vec<Option<(f64, f64)>> = cases
+        .iter()
+        .filter(|c| c.exact_orbit.is_none())
+        .filter_map(|c| {
+            let o = c.exact_orbits.iter().find(|o| o.r#loop == "sampled")?;
+            Some(df_against(c, o))
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "Where no continuous-time orbit is computed (impacts, sticking) but the sampled loop's cycle is: \
+         **{}** over {} sampled cycles ({} right).\n",
+        decide::df_against_orbits(&sampled_only).as_str(),
+        sampled_only.len(),
+        sampled_only
+            .iter()
+            .filter(|e| decide::df_right(**e))
+            .count()
+    );
+    if with.is_empty() {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "| case | DF (stable) | continuous orbit (a / w, abs mu) | sampled cycle (a / w, abs mu, steps/period) | co-simulation | DF vs continuous (w, a) | sampled vs continuous (w, a) |\n|---|---|---|---|---|---|---|"
+    );
+    for c in with {
+        let df: Vec<String> = c
+            .prediction
+            .iter()
+            .filter(|p| p.stable)
+            .map(|p| cycle(p.amplitude, p.frequency))
+            .collect();
+        let find = |l: &str| c.exact_orbits.iter().find(|o| o.r#loop == l);
+        let cont = match (find("continuous"), &c.exact_orbit_note) {
+            (Some(o), _) => format!(
+                "{}, {}",
+                cycle(o.amplitude, o.frequency),
+                g(o.max_multiplier)
+            ),
+            (None, Some(n)) => format!("none: {n}"),
+            (None, None) => String::new(),
+        };
+        let samp = match (find("sampled"), &c.sampled_orbit_note) {
+            (Some(o), _) => format!(
+                "{}, {}, {} ({})",
+                cycle(o.amplitude, o.frequency),
+                if o.max_multiplier.is_finite() {
+                    let undecided = o
+                        .stability_note
+                        .as_ref()
+                        .is_some_and(|n| n.starts_with("undecided"));
+                    format!(
+                        "{}{}",
+                        g(o.max_multiplier),
+                        if undecided { " (undecided)" } else { "" }
+                    )
+                } else {
+                    "not computed".into()
+                },
+                o.steps_per_period
+                    .map_or(String::new(), |n| format!("{n:.2}")),
+                o.stop
+            ),
+            (None, Some(n)) => format!("none: {n}"),
+            (None, None) => String::new(),
+        };
+        let sm = &c.simulation;
+        let cosim = if sm.frequency.is_finite() {
+            format!(
+                "{} ({})",
+                cycle(sm.amplitude, sm.frequency),
+                sm.regime.as_str()
+            )
+        } else {
+            sm.regime.as_str().to_owned()
+        };
+        let dfc = facts
+            .iter()
+            .find(|f| f.0.id == c.id)
+            .and_then(|f| f.1)
+            .map_or(String::new(), |(fe, ae)| {
+                format!("{}, {}", pct(Some(fe)), pct(Some(ae)))
+            });
+        let gap = c.sampling_gap.as_ref().map_or(String::new(), |gp| {
+            format!("{}, {}", pct(Some(gp.frequency)), pct(Some(gp.amplitude)))
+        });
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {} | {} | {} | {} | {} |",
+            c.id,
+            if df.is_empty() {
+                "none".into()
+            } else {
+                df.join("; ")
+            },
+            cont,
+            samp,
+            cosim,
+            dfc,
+            gap
+        );
+    }
     s
 }
