@@ -23,6 +23,7 @@ use jointdf_orbit::arm::{
     ArmState, ContinuousJoint, Controller as OrbitController, JointOde, SampledLoop,
 };
 use jointdf_orbit::continuous_arm::ContinuousArm;
+use jointdf_orbit::fourier::fundamental_of_samples;
 use jointdf_orbit::{
     CycleSettings, CycleStop, Flow, OdeFlow, Problem, Section, Settings, Stop, fundamental,
     next_crossing, sampled_cycle, shoot,
@@ -41,8 +42,9 @@ pub struct ExactOrbit {
     /// Which loop: "continuous" or "sampled".
     pub r#loop: &'static str,
     /// Why the search stopped: `converged` (continuous: a periodic orbit found);
-    /// `invariant_circle` or `locked_N` (sampled: a settled cycle, not locked or locked to
-    /// `N` steps).
+    /// `invariant_circle` (sampled: a settled cycle not locked to the sampling),
+    /// `fixed_point_N` (locked to `N` steps: the `N`-step map's fixed point, by Newton) or
+    /// `locked_N (...)` (locked, but Newton found no fixed point: why).
     pub stop: String,
     pub period: f64,
     /// rad/s.
@@ -370,9 +372,65 @@ fn sampled_orbit(
             ..CycleSettings::default()
         },
     );
+    // A cycle locked to N steps is a fixed point of the N-step map: Newton on it gives the
+    // sampled loop's periodic orbit and its multipliers (through the impacts, by finite
+    // differences: valid while the impact sequence near the orbit is the same).
+    let fixed = match c.stop {
+        CycleStop::Locked(n) => {
+            let o = shoot(
+                &lp,
+                &Problem::Period {
+                    period: n as f64 * h,
+                    t0: 0.0,
+                },
+                &c.end,
+                &Settings {
+                    fd_rel: 1e-6,
+                    max_iterations: 8,
+                    ..Settings::default()
+                },
+            );
+            Some((n, o))
+        }
+        _ => None,
+    };
+    if let Some((n, o)) = &fixed
+        && o.stop == Stop::Converged
+        && let Some(m) = &o.multipliers
+    {
+        let mut points = Vec::with_capacity(*n);
+        lp.run_outputs(&o.x0, 0.0, *n, |_, y, _| {
+            points.push([-y.q[joint], -y.dq[joint]]);
+        })
+        .map_err(|e| e.0)?;
+        // the N samples span exactly one period: the fundamental of e from them
+        let e: Vec<f64> = points.iter().map(|p| p[0]).collect();
+        let fu = fundamental_of_samples(&e);
+        let stride = (points.len() / POINTS).max(1);
+        return Ok(ExactOrbit {
+            r#loop: "sampled",
+            stop: format!("fixed_point_{n}"),
+            period: o.period,
+            frequency: std::f64::consts::TAU / o.period,
+            amplitude: fu.amplitude,
+            offset: fu.mean,
+            max_multiplier: m.max_modulus,
+            stable: m.stable,
+            iterations: o.iterations,
+            steps_per_period: Some(*n as f64),
+            tangent_multiplier: None,
+            drift: Some(-c.drift),
+            stability_note: None,
+            points: points.into_iter().step_by(stride).collect(),
+        });
+    }
     let stop = match &c.stop {
         CycleStop::InvariantCircle => "invariant_circle".to_owned(),
-        CycleStop::Locked(n) => format!("locked_{n}"),
+        CycleStop::Locked(n) => format!(
+            "locked_{n} (no fixed point of the {n}-step map: {})",
+            fixed.map_or(String::new(), |(_, o)| format!("{:?}", o.stop)
+                .to_lowercase())
+        ),
         CycleStop::Unsettled => {
             return Err(format!(
                 "sampled loop not settled over {} cycles: period changes by {:.2e}, amplitude by {:.2e} between the window's halves",
