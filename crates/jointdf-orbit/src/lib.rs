@@ -40,8 +40,10 @@
 //! invariant circle of the step map (quasi-periodic on a 2-torus of the augmented hybrid
 //! flow), not a fixed point of any return map; [`sampled_cycle`] measures it on a long run
 //! of the exact step map (mean period, fundamental, mean, drift) and its stability by the
-//! Lyapunov exponents of the `N`-step map (the circle's own exponent 0, the transverse
-//! ones negative when it attracts).
+//! eigenvalues of the `M`-step map over the whole periods that close best (the one nearest
+//! to 1 the circle's own, its distance from 1 the error; the transverse ones below 1 when
+//! it attracts). A cycle locked to `N` steps is a fixed point of the `N`-step map
+//! ([`Problem::Period`]).
 //!
 //! # What the tests prove (tests/)
 //!

@@ -1,7 +1,7 @@
 //! The sampled loop's cycle ([`sampled_cycle`]): what the co-simulated loop (torques held
 //! over each communication step, [`SampledLoop`]) settles on, measured on a long run of
-//! its exact step map, with the stability of that attractor from the Lyapunov exponents
-//! of the map.
+//! its exact step map, with the stability of that attractor from the multipliers of the
+//! map over whole periods.
 //!
 //! **Why not a fixed point.** The sampled loop is a flow forced at the sampling period
 //! `h`: its cycle is a periodic orbit only if the period locks to a whole number of steps
