@@ -23,7 +23,7 @@
 //! whole cycles gives the amplitude `sqrt(A^2 + B^2)` (the DF's `a`) and the mean, and the
 //! amplitude change between the halves. Settled: both changes below the tolerances.
 //! Locked: `T / h` within `lock_tol` of a whole number `N` (the `N`-step map then has a
-//! fixed point and [`shoot`](crate::shoot) on [`Problem::Period`](crate::Problem::Period)
+//! fixed point and [`shoot`](crate::shoot::shoot) on [`Problem::Period`](crate::Problem::Period)
 //! finds it).
 //!
 //! **Stability.** The multipliers of the `M`-step map at a point of the circle, `M` the
