@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Robot2R" guid="{2314f775-117c-c38c-ea48-f4025db5a332}" description="Planar 2R robot arm with friction, dynamic backlash with impacts, or flexibility at each joint" author="jointdf" version="0.1.0" generationTool="jointdf fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="Robot2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="Robot2R" guid="{02cafed9-2813-5c37-99c1-f3add04feedd}" description="Planar 2R robot arm with friction, dynamic backlash with impacts, or flexibility at each joint" author="jointdf" version="0.1.0" generationTool="jointdf fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="4">
+  <ModelExchange modelIdentifier="Robot2R" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
+  <CoSimulation modelIdentifier="Robot2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
       <BaseUnit/>
@@ -69,19 +70,19 @@
     </ScalarVariable>
     <!-- index 5 -->
     <ScalarVariable name="dq1" valueReference="4" description="Link velocity of joint 1" causality="output" variability="continuous">
-      <Real unit="rad/s"/>
+      <Real derivative="3" unit="rad/s"/>
     </ScalarVariable>
     <!-- index 6 -->
     <ScalarVariable name="dq2" valueReference="5" description="Link velocity of joint 2" causality="output" variability="continuous">
-      <Real unit="rad/s"/>
+      <Real derivative="4" unit="rad/s"/>
     </ScalarVariable>
     <!-- index 7 -->
     <ScalarVariable name="ddq1" valueReference="6" description="Link acceleration of joint 1 (depends directly on the torques)" causality="output" variability="continuous">
-      <Real unit="rad/s2"/>
+      <Real derivative="5" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 8 -->
     <ScalarVariable name="ddq2" valueReference="7" description="Link acceleration of joint 2 (depends directly on the torques)" causality="output" variability="continuous">
-      <Real unit="rad/s2"/>
+      <Real derivative="6" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 9 -->
     <ScalarVariable name="qm1" valueReference="8" description="Motor angle of joint 1 (the link angle for rigid and friction joints, +-h1/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)" causality="output" variability="continuous">
@@ -93,11 +94,11 @@
     </ScalarVariable>
     <!-- index 11 -->
     <ScalarVariable name="dqm1" valueReference="10" description="Motor velocity of joint 1 (the link velocity for rigid and friction joints and in backlash contact)" causality="output" variability="continuous">
-      <Real unit="rad/s"/>
+      <Real derivative="9" unit="rad/s"/>
     </ScalarVariable>
     <!-- index 12 -->
     <ScalarVariable name="dqm2" valueReference="11" description="Motor velocity of joint 2 (the link velocity for rigid and friction joints and in backlash contact)" causality="output" variability="continuous">
-      <Real unit="rad/s"/>
+      <Real derivative="10" unit="rad/s"/>
     </ScalarVariable>
     <!-- index 13 -->
     <ScalarVariable name="energy" valueReference="12" description="Kinetic + spring + gravity potential energy" causality="output" variability="continuous">
@@ -249,11 +250,11 @@
     </ScalarVariable>
     <!-- index 50 -->
     <ScalarVariable name="ddqm1" valueReference="49" description="Motor acceleration of joint 1 (the link&apos;s where the motor is locked to it)" causality="local" variability="continuous">
-      <Real unit="rad/s2"/>
+      <Real derivative="11" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 51 -->
     <ScalarVariable name="ddqm2" valueReference="50" description="Motor acceleration of joint 2 (the link&apos;s where the motor is locked to it)" causality="local" variability="continuous">
-      <Real unit="rad/s2"/>
+      <Real derivative="12" unit="rad/s2"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -272,6 +273,16 @@
       <Unknown index="14" dependencies=""/>
       <Unknown index="15" dependencies=""/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="5" dependencies=""/>
+      <Unknown index="6" dependencies=""/>
+      <Unknown index="7" dependencies="1 2"/>
+      <Unknown index="8" dependencies="1 2"/>
+      <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies=""/>
+      <Unknown index="50" dependencies="1 2"/>
+      <Unknown index="51" dependencies="1 2"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="3" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
       <Unknown index="4" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
@@ -286,6 +297,8 @@
       <Unknown index="13" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
       <Unknown index="14" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
       <Unknown index="15" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
+      <Unknown index="50" dependencies="1 2 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
+      <Unknown index="51" dependencies="1 2 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
