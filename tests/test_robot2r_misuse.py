@@ -407,7 +407,9 @@ def get_real_output_derivatives(inst, m):
 
 @_case(names=(r"fmi2GetDirectionalDerivative",))
 def get_directional_derivative(inst, m):
-    inst.fmu.getDirectionalDerivative([m.vr("ddq1")], [m.vr("tau1")], [1.0])
+    # d ddq1 / d tau1 is provided (tests/test_fmus_me.py, crates/jointdf-fmus/tests); with
+    # respect to an unknown value reference it is an error
+    inst.fmu.getDirectionalDerivative([m.vr("ddq1")], [9999], [1.0])
 
 
 @_case(names=(r"fmi2CancelStep",))

@@ -16,7 +16,8 @@
  * 2. FMU state: in the middle of the run every FMU's state is taken, serialized,
  *    deserialized, and the run is repeated from it: bit-identical, with every state freed;
  * 3. 1000 instantiate/free cycles of each FMU (some initialised and stepped, some
- *    refused: wrong GUID, wrong type), with FMU states left to free;
+ *    refused: wrong GUID, an fmuType that is neither interface), with FMU states left to
+ *    free (tests/c/me.c drives the Model Exchange interface);
  * 4. threads: several closed loops (different joints and controllers, so several
  *    instances of every FMU) run concurrently on pthreads give bit-identical results to
  *    the same loops run one after the other.
@@ -260,7 +261,7 @@ static void test_cycles(const Fmu *f, int cycles) {
             log.errors = before;
             break;
         }
-        default: { /* wrong GUID and wrong type: NULL, an error logged, nothing leaked */
+        default: { /* wrong GUID, wrong type: NULL, an error logged, nothing leaked */
             fmi2CallbackFunctions cb2;
             Log log2 = {0, 1};
             cb2 = cb;
@@ -268,9 +269,9 @@ static void test_cycles(const Fmu *f, int cycles) {
             if (f->instantiate(name, fmi2CoSimulation, "{not-the-guid}", f->location, &cb2,
                                fmi2False, fmi2False) != NULL)
                 FAIL("%s: a wrong GUID was accepted", f->id);
-            if (f->instantiate(name, fmi2ModelExchange, f->guid, f->location, &cb2, fmi2False,
+            if (f->instantiate(name, (fmi2Type)7, f->guid, f->location, &cb2, fmi2False,
                                fmi2False) != NULL)
-                FAIL("%s: Model Exchange was accepted", f->id);
+                FAIL("%s: fmuType 7 (neither interface) was accepted", f->id);
             if (f->instantiate(NULL, fmi2CoSimulation, f->guid, f->location, &cb2, fmi2False,
                                fmi2False) != NULL)
                 FAIL("%s: a NULL instance name was accepted", f->id);
