@@ -682,9 +682,13 @@ impl Model for Robot2R {
             log_changes(events, before, robot, tau);
         }
         Ok(EventUpdate {
-            // A mode change alone changes the derivatives discontinuously: the importer
-            // re-reads the states and restarts its integrator either way.
-            states_changed: update.states_changed || update.modes_changed,
+            // A mode change alone changes the derivatives discontinuously, and a switch
+            // of a rebounding side's indicator (impact, apex) its indicator: the importer
+            // re-reads the states and restarts its integrator (and its root finding)
+            // either way.
+            states_changed: update.states_changed
+                || update.modes_changed
+                || update.indicators_switched,
             ..EventUpdate::default()
         })
     }

@@ -73,6 +73,12 @@ pub struct Robot {
     /// The last `sin_cos(q2)` of the mass matrix, kept from one call to the next.
     #[serde(skip)]
     pub(super) sin_cos_q2: LastCall<(f64, f64)>,
+    /// Model Exchange only (see `exchange.rs`): for each backlash joint rebounding in
+    /// free play from the side `+1` or `-1` of its play, before the apex of its
+    /// rebound, that side (that side's event indicator is then the separating relative
+    /// velocity); 0 otherwise. Never set by [`advance`](Self::advance).
+    #[serde(default)]
+    pub(super) me_rebound: [f64; 2],
 }
 
 impl Robot {
@@ -126,6 +132,7 @@ impl Robot {
             solver,
             last_tau: None,
             sin_cos_q2: LastCall::default(),
+            me_rebound: [0.0; 2],
         })
     }
 
@@ -166,6 +173,14 @@ impl Robot {
                     "joint {}: mode {mode:?} is impossible for a {:?} joint",
                     j + 1,
                     joint.model
+                ));
+            }
+        }
+        for (j, (&side, &mode)) in self.me_rebound.iter().zip(&self.hy.modes).enumerate() {
+            if side != 0.0 && !(side.abs() == 1.0 && mode == JointMode::Free) {
+                return Err(format!(
+                    "joint {}: rebound side {side} in mode {mode:?} (only +1 or -1 in free play)",
+                    j + 1
                 ));
             }
         }
@@ -354,6 +369,12 @@ mod tests {
                     let mut bad = good.clone();
                     bad.hy.modes[1] = JointMode::Flexible;
                     refused(&bad, "joint 2");
+                    let mut bad = good.clone();
+                    bad.me_rebound[1] = 1.0;
+                    refused(&bad, "joint 2: rebound side 1");
+                    let mut bad = good.clone();
+                    bad.me_rebound[0] = 0.5;
+                    refused(&bad, "joint 1: rebound side 0.5");
                     let mut bad = good.clone();
                     bad.hy.cap = Some(-1.0);
                     refused(&bad, "step cap");

@@ -26,12 +26,42 @@
 //! never grinds on a Zeno impact sequence. A reset the state does not confirm (an
 //! indicator at exactly 0 moving away) changes nothing. Impacts are counted as in
 //! [`Robot::advance`].
+//!
+//! # Rebounds: the apex event (Model Exchange only)
+//!
+//! An impact that rebounds leaves the joint exactly at its side of the play: its
+//! distance indicator would sit at exactly 0 after the event. Importers do not see a
+//! clean crossing from there: fmpy's CVode reports a spurious root 1e-12 s later (a
+//! second event per impact) and misses a rebound that returns within its first step
+//! after the restart (the link then passes through the wall: the indicator stays < 0,
+//! no crossing, and the next event of the other joint applies a late impact that
+//! injects energy), and a fixed-step master with fmpy's rule ("from > 0 to <= 0") never
+//! counts "0 -> < 0". So after an impact that rebounds, the indicator of that side is
+//! the **separating relative velocity** `-s (dqm - dq)` (the derivative of the distance,
+//! > 0) until it crosses 0, the **apex** of the rebound (an event that changes no state),
+//! and the distance again from there (> 0: the excursion), whose crossing is the next
+//! impact. Two events per rebound, each a crossing from > 0 (`Robot::me_rebound` holds
+//! the side; [`Robot::advance`] never sets it, Co-Simulation is unchanged). An impulse
+//! at the other joint of the coupled arm that turns a rebounding joint back is its
+//! apex too (settled at that event update); an apex whose excursion the importer's
+//! state does not resolve (the distance `<= 0` there) is an impact at once, under the
+//! accumulation rule. A contact that opens leaves the joint at its side at relative
+//! velocity 0 with a separating acceleration: its distance indicator starts at 0 and
+//! grows, no rebound (nothing returns within a step).
+//!
+//! Limit: an importer resolves a rebound only if its excursion `v^2 / (2 a)` is above
+//! its error in `qm - q` (CVode at rtol 1e-10 on angles of order 1: ~1e-10 rad, whereas
+//! Co-Simulation integrates the offset itself at atol 1e-14); the tail of a Zeno
+//! sequence below that is merged into contact earlier than Co-Simulation merges it (at a
+//! return time of [`ACCUMULATION_TIME`](super::impact::ACCUMULATION_TIME)), with fewer
+//! impacts counted.
 
 use super::arm::Robot;
 use super::dynamics::{Sys, dynamics};
 use super::model::{Consts, ID, IDQ, IQ, IW, rows};
 use super::modes::JointMode;
 use super::outputs::{Outputs, outputs_of};
+use super::params::JointModel;
 use crate::ode::MAX_EVENTS;
 use jointdf_util::solve2;
 
@@ -47,6 +77,9 @@ pub struct MeEventUpdate {
     pub states_changed: bool,
     /// A joint changed its mode (the derivatives changed discontinuously).
     pub modes_changed: bool,
+    /// A rebounding side's indicator switched between the separating velocity and the
+    /// distance (an impact that rebounds, an apex; see the module docs).
+    pub indicators_switched: bool,
 }
 
 /// Partial derivatives of the Model Exchange derivatives at one state, modes held.
@@ -56,6 +89,11 @@ pub struct MeJacobian {
     pub dx: [[f64; ME_STATES]; ME_STATES],
     /// `dtau[i][k] = d der(x_i) / d tau_k` (the derivatives are affine in the torques).
     pub dtau: [[f64; 2]; ME_STATES],
+}
+
+/// ME index of the event indicator of joint `i`'s side `s` (`+1`, `-1`) of the play.
+fn rebound_index(i: usize, s: f64) -> usize {
+    if s > 0.0 { 2 * i } else { 2 * i + 1 }
 }
 
 /// ME index of joint `i`'s link angle, link velocity, motor angle, motor velocity.
@@ -150,10 +188,57 @@ impl Robot {
     /// The event indicators at the current state for the torques `tau`, the modes held
     /// (see the module docs).
     pub fn me_event_indicators(&self, tau: [f64; 2]) -> [f64; ME_EVENT_INDICATORS] {
-        let c = self.consts();
+        self.me_indicators(&self.consts(), tau)
+    }
+
+    /// The integrator's event functions, except that the side a joint rebounds from
+    /// (before the apex) has the separating relative velocity.
+    fn me_indicators(&self, c: &Consts, tau: [f64; 2]) -> [f64; ME_EVENT_INDICATORS] {
         let mut g = [0.0; MAX_EVENTS];
-        Sys::new(&c, self.hy.modes, tau).event_functions(&self.hy.x, &mut g);
-        [g[0], g[1], g[2], g[3]]
+        Sys::new(c, self.hy.modes, tau).event_functions(&self.hy.x, &mut g);
+        let mut z = [g[0], g[1], g[2], g[3]];
+        for i in 0..2 {
+            let s = self.me_rebound[i];
+            if s != 0.0 {
+                // d/dt of the distance `h/2 - s (qm - q)` to the side `s`.
+                z[rebound_index(i, s)] = -s * (self.hy.x[IW + i] - self.hy.x[IDQ + i]);
+            }
+        }
+        z
+    }
+
+    /// After an event update: a backlash joint in free play at a side of its play (just
+    /// off an impact) moving away from it rebounds from that side; one at a side not
+    /// moving away does not; one inside its play keeps its rebound while it still moves
+    /// away from that side (an impulse at the other joint of the coupled arm may have
+    /// turned it back: that is its apex); a joint not in free play does not rebound.
+    fn me_update_rebounds(&mut self, c: &Consts) {
+        for i in 0..2 {
+            let jc = &c.j[i];
+            if jc.model != JointModel::Backlash || self.hy.modes[i] != JointMode::Free {
+                self.me_rebound[i] = 0.0;
+                continue;
+            }
+            let (hh, d) = (jc.half_h, self.hy.x[ID + i]);
+            // No play: the sides coincide, the distances are the only indicators.
+            let side = if hh <= 0.0 {
+                self.me_rebound[i] = 0.0;
+                continue;
+            } else if d >= hh {
+                1.0
+            } else if d <= -hh {
+                -1.0
+            } else {
+                // In flight: an impulse at the other joint may have turned it back.
+                self.me_rebound[i]
+            };
+            let separating = -side * (self.hy.x[IW + i] - self.hy.x[IDQ + i]);
+            self.me_rebound[i] = if side != 0.0 && separating > 0.0 {
+                side
+            } else {
+                0.0
+            };
+        }
     }
 
     /// The outputs at the current state for the torques `tau`, the modes held (in
@@ -184,16 +269,26 @@ impl Robot {
         }
         let c = self.consts();
         let (x0, modes0) = (self.hy.x, self.hy.modes);
+        let rebound0 = self.me_rebound;
         if events {
             for k in 0..ME_EVENT_INDICATORS {
-                let mut g = [0.0; MAX_EVENTS];
-                Sys::new(&c, self.hy.modes, tau).event_functions(&self.hy.x, &mut g);
-                if g[k] <= 0.0 {
-                    self.hy.handle_event(&c, k, tau, self.t);
+                if self.me_indicators(&c, tau)[k] > 0.0 {
+                    continue;
                 }
+                let i = k / 2;
+                if self.me_rebound[i] != 0.0 && rebound_index(i, self.me_rebound[i]) == k {
+                    // The apex: the side's indicator is its distance again, an impact
+                    // only if the excursion is below the state's resolution.
+                    self.me_rebound[i] = 0.0;
+                    if self.me_indicators(&c, tau)[k] > 0.0 {
+                        continue;
+                    }
+                }
+                self.hy.handle_event(&c, k, tau, self.t);
             }
         }
         self.hy.settle(&c, tau, self.t);
+        self.me_update_rebounds(&c);
         // The step cap of a rebound is for the internal integrator; the importer's own
         // root finding locates the return.
         self.hy.cap = None;
@@ -203,6 +298,7 @@ impl Robot {
         Ok(MeEventUpdate {
             states_changed: self.hy.x.map(f64::to_bits) != x0.map(f64::to_bits),
             modes_changed: self.hy.modes != modes0,
+            indicators_switched: self.me_rebound != rebound0,
         })
     }
 
