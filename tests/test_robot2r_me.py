@@ -47,7 +47,8 @@ CASES = {
 
 
 def run(start, fmi_type):
-    kw = dict(solver="CVode", relative_tolerance=1e-10) if fmi_type == "ModelExchange" else {}
+    kw = (dict(solver="CVode", relative_tolerance=1e-10, record_events=True)
+          if fmi_type == "ModelExchange" else {})
     sv = dict(start)
     if fmi_type == "CoSimulation":
         sv.update(rtol=1e-12, atol=1e-14, h_max=1e-3)
@@ -69,6 +70,13 @@ def test_me_matches_co_simulation(case):
     worst = max(float(np.max(np.abs(me[a][idx] - cs[a]))) for a in ANGLES)
     print(f"{case}: max |ME - CS| angle {worst:.2e} rad, impacts ME "
           f"{me['impacts1'][-1]}/{me['impacts2'][-1]} CS {cs['impacts1'][-1]}/{cs['impacts2'][-1]}")
+    # fmpy records each event twice at its time (before and after the update)
+    events = int(np.sum(np.diff(me["time"]) == 0.0))
+    impacts = int(cs["impacts1"][-1] + cs["impacts2"][-1])
+    print(f"{case}: {events} events")
+    # nothing crawls: two events per rebound (the impact, its apex), a few for contacts
+    # and stick/slip changes; a chattering forced impact would be one per CVode step
+    assert events <= 2 * impacts + 10, f"{case}: {events} events for {impacts} impacts"
     assert worst < 1e-6, f"{case}: ME and CS differ by {worst:e} rad"
     for k in ("impacts1", "impacts2"):
         assert np.array_equal(me[k][idx], cs[k]), f"{case}: {k} differ"

@@ -16,8 +16,10 @@
  *    relative (RK4 at h = 1e-4: its error is ~h^4), the truth no FMU code produces;
  * 2. impacts: the decoupled arm with backlash at both joints (eps = 0.8) under constant
  *    torques pushing the motors into the links' play: state events occur, impacts are
- *    counted, the link never leaves the play by more than the bisection's tolerance,
- *    and the 2 s run agrees with the same FMU's Co-Simulation (its own integrator and
+ *    counted, the link never leaves the play by more than the bisection's tolerance
+ *    (a rebound returning within a step is no pass-through: after an impact the side's
+ *    indicator is the separating velocity until the apex, never 0), at most two events
+ *    per impact, and the 2 s run agrees with the same FMU's Co-Simulation (its own integrator and
  *    event location, rtol 1e-12) to 1e-9 rad, with the same impact counts;
  * 3. FMU state in ME: taken mid-run, serialized, deserialized and restored, the run
  *    continues bit-identically;
@@ -300,6 +302,10 @@ static void test_impacts(const Fmu *robot) {
     double dq = fmax(fabs(q_me[0] - q_cs[0]), fabs(q_me[1] - q_cs[1]));
     if (!(dq < 1e-9)) FAIL("backlash: ME and CS differ by %g rad after 2 s", dq);
     if (c1 != i1 || c2 != i2) FAIL("backlash: impacts ME %d+%d, CS %d+%d", i1, i2, c1, c2);
+    /* two events per rebound (the impact, the apex), a few for contacts opening and
+     * closing: a late impact forced after a pass-through would chatter far above this */
+    if (events > 2 * (c1 + c2) + 20)
+        FAIL("backlash: %d events for %d + %d impacts", events, c1, c2);
     printf("me: Robot2R backlash 2 s: %d events, impacts %d + %d (CS %d + %d), |q_ME - q_CS| "
            "%.2e rad\n",
            events, i1, i2, c1, c2, dq);
