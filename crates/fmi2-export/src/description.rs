@@ -63,6 +63,13 @@ fn index_of<M: Model>(name: &str) -> usize {
         + 1
 }
 
+/// The `dependencies` of `var` in `<Outputs>` and `<Derivatives>`: its inputs and its
+/// continuous states (the Model Exchange knowns), as 1-based indices.
+fn knowns<M: Model>(var: &Variable<M>) -> String {
+    let names = var.depends_on.iter().chain(var.depends_on_states);
+    indices(names.map(|n| index_of::<M>(n)))
+}
+
 fn units_used<M: Model>() -> Vec<&'static str> {
     let mut units: Vec<&'static str> = M::variables().iter().filter_map(|v| v.unit).collect();
     units.sort_unstable();
@@ -269,27 +276,20 @@ fn render<M: Model>(guid: &str) -> String {
         .collect();
     start(&mut w, "Outputs", &[], false);
     for (i, var) in &outputs {
-        unknown(
-            &mut w,
-            i + 1,
-            &indices(var.depends_on.iter().map(|n| index_of::<M>(n))),
-        );
+        unknown(&mut w, i + 1, &knowns(var));
     }
     end(&mut w, "Outputs");
     if !layout.is_empty() {
         start(&mut w, "Derivatives", &[], false);
         for &(_, d) in &layout {
-            let deps = M::variables()[d as usize]
-                .depends_on
-                .iter()
-                .map(|n| index_of::<M>(n));
-            unknown(&mut w, d as usize + 1, &indices(deps));
+            unknown(&mut w, d as usize + 1, &knowns(&M::variables()[d as usize]));
         }
         end(&mut w, "Derivatives");
     }
     // FMI 2.0 sec. 2.2.8: the outputs, and the states and derivatives with initial =
     // "approx" or "calculated" (all of ours), in index order; each depends on the inputs
-    // it depends on and on every parameter (the states are calculated: no dependency).
+    // it depends on and on every parameter. Not on the states of `depends_on_states`:
+    // in initialization they are calculated (unknowns here themselves), not knowns.
     start(&mut w, "InitialUnknowns", &[], false);
     let vars = M::variables();
     let parameters = (0..vars.len()).filter(|&i| vars[i].causality == Causality::Parameter);

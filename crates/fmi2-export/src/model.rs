@@ -123,9 +123,21 @@ pub struct Variable<M> {
     /// when the value is set.
     pub min: Option<f64>,
     pub max: Option<f64>,
-    /// For outputs: the inputs (by name) the output depends on directly (for Model
-    /// Exchange, states too). For derivatives: the states and inputs they depend on.
+    /// The inputs (by name) this output or derivative depends on directly: the input
+    /// part of its `dependencies` in `<Outputs>`, `<Derivatives>` and `<InitialUnknowns>`
+    /// (what a Co-Simulation master reads to find algebraic loops). Inputs only (the
+    /// table rules of `jointdf-fmus` check it): the states go to
+    /// [`depends_on_states`](Self::depends_on_states).
     pub depends_on: &'static [&'static str],
+    /// The continuous states (by the name of the state variable, the one a derivative is
+    /// [`derivative_of`](Self::derivative_of)) this output or derivative depends on, the
+    /// modes held: the Model Exchange knowns beside the inputs (FMI 2.0 sec. 2.2.8 / 3.3.1).
+    /// Written, with [`depends_on`](Self::depends_on), in `<Outputs>` and `<Derivatives>`;
+    /// not in `<InitialUnknowns>`, where the states (`initial="calculated"`) are unknowns,
+    /// not knowns. An output that *is* a state depends on that state (itself). A superset
+    /// is correct (a solver's sparsity is then only less sparse), a missing state is
+    /// not: for a model whose structure depends on parameters or modes, list the union.
+    pub depends_on_states: &'static [&'static str],
     /// For a derivative: the name of the state variable it is the time derivative of
     /// (`derivative="<index>"` in the modelDescription). The continuous-state vector is
     /// the list of these states, in the order of the derivative variables in the table.
@@ -156,6 +168,7 @@ impl<M> Variable<M> {
             min: None,
             max: None,
             depends_on: &[],
+            depends_on_states: &[],
             derivative_of: None,
             value,
         }
@@ -270,8 +283,15 @@ impl<M> Variable<M> {
         self
     }
 
+    /// The inputs this output or derivative depends on directly (see the field).
     pub const fn depends_on(mut self, inputs: &'static [&'static str]) -> Self {
         self.depends_on = inputs;
+        self
+    }
+
+    /// The continuous states this output or derivative depends on (see the field).
+    pub const fn depends_on_states(mut self, states: &'static [&'static str]) -> Self {
+        self.depends_on_states = states;
         self
     }
 

@@ -94,6 +94,11 @@ fn the_states_are_the_variables_and_the_description_declares_them() {
         r#"<Real derivative="1" unit="m/s"/>"#,
         r#"<Real derivative="3" unit="m/s2"/>"#,
         "<Derivatives>\n      <Unknown index=\"2\" dependencies=\"3\"/>\n      <Unknown index=\"4\" dependencies=\"\"/>",
+        // An output that is a state depends on that state (a Model Exchange known); the
+        // event counter on nothing continuous.
+        "<Outputs>\n      <Unknown index=\"1\" dependencies=\"1\"/>\n      <Unknown index=\"3\" dependencies=\"3\"/>\n      <Unknown index=\"7\" dependencies=\"\"/>",
+        // In initialization the states are calculated: unknowns, not knowns.
+        "<InitialUnknowns>\n      <Unknown index=\"1\" dependencies=\"5 6\"/>\n      <Unknown index=\"2\" dependencies=\"5 6\"/>",
     ] {
         assert!(xml.contains(needle), "{needle} not in\n{xml}");
     }

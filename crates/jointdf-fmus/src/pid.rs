@@ -32,8 +32,9 @@ impl PidFmu {
     }
 }
 
-/// What tau depends on: the inputs and, in Model Exchange, the state.
-const TAU_DEPENDS: &[&str] = &["q_ref", "dq_ref", "q", "dq", "integral"];
+/// The inputs tau depends on directly (all four: e = q_ref - q, e' = dq_ref - dq), and,
+/// in Model Exchange, the state `integral` (the `Ki int(e)` term).
+const TAU_INPUTS: &[&str] = &["q_ref", "dq_ref", "q", "dq"];
 
 type V = Variable<PidFmu>;
 
@@ -76,7 +77,8 @@ static VARIABLES: [V; 11] = [
         |m| m.pid.tau(&m.params, m.errors()),
     )
     .unit("N.m")
-    .depends_on(TAU_DEPENDS),
+    .depends_on(TAU_INPUTS)
+    .depends_on_states(&["integral"]),
     V::real(
         "Kp",
         Parameter,
@@ -129,6 +131,7 @@ static VARIABLES: [V; 11] = [
     )
     .unit("rad")
     .derivative_of("integral")
+    // e = q_ref - q: the inputs, no state (the integral does not feed back on itself).
     .depends_on(&["q_ref", "q"]),
 ];
 

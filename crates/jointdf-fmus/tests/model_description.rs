@@ -68,28 +68,55 @@ fn round_trip<M: Model>() {
             (v, e) => panic!("{}: table type {} but XML {e:?}", var.name, v.type_name()),
         }
     }
-    // Outputs list exactly the table's outputs with their direct dependencies.
-    let outputs: Vec<(u32, Vec<u32>)> = md
-        .model_structure
-        .outputs
-        .unknowns
-        .iter()
-        .map(|u| (u.index, u.dependencies.clone()))
-        .collect();
+    // Outputs list exactly the table's outputs, and Derivatives the derivatives, each with
+    // its direct dependencies on inputs and states, ascending; InitialUnknowns the input
+    // part only, and every parameter.
+    let index = |n: &str| table.iter().position(|w| w.name == n).unwrap() as u32 + 1;
+    let knowns = |v: &fmi2_export::Variable<M>, states: bool| {
+        let mut deps: Vec<u32> = v.depends_on.iter().map(|n| index(n)).collect();
+        if states {
+            deps.extend(v.depends_on_states.iter().map(|n| index(n)));
+        }
+        deps.sort_unstable();
+        deps
+    };
+    let listed = |list: &[fmi_schema::fmi2::Fmi2VariableDependency]| -> Vec<(u32, Vec<u32>)> {
+        list.iter()
+            .map(|u| (u.index, u.dependencies.clone()))
+            .collect()
+    };
     let expected: Vec<(u32, Vec<u32>)> = table
         .iter()
         .enumerate()
         .filter(|(_, v)| v.causality == fmi2_export::Causality::Output)
-        .map(|(i, v)| {
-            let deps = v
-                .depends_on
-                .iter()
-                .map(|n| table.iter().position(|w| w.name == *n).unwrap() as u32 + 1)
-                .collect();
-            (i as u32 + 1, deps)
-        })
+        .map(|(i, v)| (i as u32 + 1, knowns(v, true)))
         .collect();
-    assert_eq!(outputs, expected);
+    assert_eq!(listed(&md.model_structure.outputs.unknowns), expected);
+    let derivatives: Vec<(u32, Vec<u32>)> = table
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.derivative_of.is_some())
+        .map(|(i, v)| (i as u32 + 1, knowns(v, true)))
+        .collect();
+    assert_eq!(
+        listed(&md.model_structure.derivatives.unknowns),
+        derivatives
+    );
+    let parameters: Vec<u32> = (0..table.len())
+        .filter(|&i| table[i].causality == fmi2_export::Causality::Parameter)
+        .map(|i| i as u32 + 1)
+        .collect();
+    for (i, deps) in listed(&md.model_structure.initial_unknowns.unknowns) {
+        let mut want = knowns(&table[i as usize - 1], false);
+        want.extend(&parameters);
+        want.sort_unstable();
+        assert_eq!(
+            deps,
+            want,
+            "InitialUnknowns of {}",
+            table[i as usize - 1].name
+        );
+    }
 }
 
 /// Consistency rules of a variable table that the type system does not enforce.
@@ -119,16 +146,41 @@ fn table_rules<M: Model>() {
         if let Value::Real(_) = v.value {
             assert!(v.unit.is_some(), "{} has no unit", v.name);
         }
-        // Dependencies are inputs, or (Model Exchange) continuous states.
+        // `depends_on` names inputs, `depends_on_states` continuous states (of a Model
+        // Exchange table), each once; only outputs and derivatives have dependencies.
         let is_state = |name: &str| table.iter().any(|w| w.derivative_of == Some(name));
         for dep in v.depends_on {
             let d = table
                 .iter()
                 .find(|w| w.name == *dep)
-                .unwrap_or_else(|| panic!("{dep} unknown"));
+                .unwrap_or_else(|| panic!("{} depends on {dep}, unknown", v.name));
             assert!(
-                d.causality == fmi2_export::Causality::Input || is_state(dep),
-                "{} depends on {dep}, neither an input nor a state",
+                d.causality == fmi2_export::Causality::Input,
+                "{} depends on {dep}, not an input (states go to depends_on_states)",
+                v.name
+            );
+        }
+        for dep in v.depends_on_states {
+            assert!(
+                table.iter().any(|w| w.name == *dep),
+                "{} depends on state {dep}, unknown",
+                v.name
+            );
+            assert!(
+                M::model_exchange().is_some() && is_state(dep),
+                "{} depends on {dep}, not a continuous state",
+                v.name
+            );
+        }
+        for deps in [v.depends_on, v.depends_on_states] {
+            for (k, dep) in deps.iter().enumerate() {
+                assert!(!deps[..k].contains(dep), "{} lists {dep} twice", v.name);
+            }
+        }
+        if !v.depends_on.is_empty() || !v.depends_on_states.is_empty() {
+            assert!(
+                v.causality == fmi2_export::Causality::Output || v.derivative_of.is_some(),
+                "{} has dependencies but is neither an output nor a derivative",
                 v.name
             );
         }

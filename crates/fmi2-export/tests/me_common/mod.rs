@@ -24,12 +24,16 @@ pub struct Ball {
 type V = Variable<Ball>;
 
 pub static BALL_VARS: [V; 7] = [
-    V::real_out("h", "height", |m| m.h).unit("m"),
+    V::real_out("h", "height", |m| m.h)
+        .unit("m")
+        .depends_on_states(&["h"]),
     V::real_local("der(h)", "velocity", |m| m.v)
         .unit("m/s")
         .derivative_of("h")
-        .depends_on(&["v"]),
-    V::real_out("v", "velocity", |m| m.v).unit("m/s"),
+        .depends_on_states(&["v"]),
+    V::real_out("v", "velocity", |m| m.v)
+        .unit("m/s")
+        .depends_on_states(&["v"]),
     V::real_local("der(v)", "acceleration", |m| -m.g)
         .unit("m/s2")
         .derivative_of("v"),
