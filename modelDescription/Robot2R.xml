@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Robot2R" guid="{02cafed9-2813-5c37-99c1-f3add04feedd}" description="Planar 2R robot arm with friction, dynamic backlash with impacts, or flexibility at each joint" author="jointdf" version="0.1.0" generationTool="jointdf fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="4">
+<fmiModelDescription fmiVersion="2.0" modelName="Robot2R" guid="{fc89cf15-9be5-0b5a-7490-24e586c3644f}" description="Planar 2R robot arm with friction, dynamic backlash with impacts, or flexibility at each joint" author="jointdf" version="0.1.0" generationTool="jointdf fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="4">
   <ModelExchange modelIdentifier="Robot2R" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="Robot2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -259,29 +259,29 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="3" dependencies=""/>
-      <Unknown index="4" dependencies=""/>
-      <Unknown index="5" dependencies=""/>
-      <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies="1 2"/>
-      <Unknown index="8" dependencies="1 2"/>
-      <Unknown index="9" dependencies=""/>
-      <Unknown index="10" dependencies=""/>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="12" dependencies=""/>
-      <Unknown index="13" dependencies=""/>
+      <Unknown index="3" dependencies="3"/>
+      <Unknown index="4" dependencies="4"/>
+      <Unknown index="5" dependencies="5"/>
+      <Unknown index="6" dependencies="6"/>
+      <Unknown index="7" dependencies="1 2 3 4 5 6 9 10"/>
+      <Unknown index="8" dependencies="1 2 3 4 5 6 9 10"/>
+      <Unknown index="9" dependencies="3 9"/>
+      <Unknown index="10" dependencies="4 10"/>
+      <Unknown index="11" dependencies="5 11"/>
+      <Unknown index="12" dependencies="6 12"/>
+      <Unknown index="13" dependencies="3 4 5 6 9 10 11 12"/>
       <Unknown index="14" dependencies=""/>
       <Unknown index="15" dependencies=""/>
     </Outputs>
     <Derivatives>
-      <Unknown index="5" dependencies=""/>
-      <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies="1 2"/>
-      <Unknown index="8" dependencies="1 2"/>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="12" dependencies=""/>
-      <Unknown index="50" dependencies="1 2"/>
-      <Unknown index="51" dependencies="1 2"/>
+      <Unknown index="5" dependencies="5"/>
+      <Unknown index="6" dependencies="6"/>
+      <Unknown index="7" dependencies="1 2 3 4 5 6 9 10"/>
+      <Unknown index="8" dependencies="1 2 3 4 5 6 9 10"/>
+      <Unknown index="11" dependencies="5 11"/>
+      <Unknown index="12" dependencies="6 12"/>
+      <Unknown index="50" dependencies="1 2 3 4 5 6 9 10 11"/>
+      <Unknown index="51" dependencies="1 2 3 4 5 6 9 10 12"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="3" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>

@@ -42,10 +42,34 @@ const STATES: [&str; ME_STATES] = ["q1", "q2", "dq1", "dq2", "qm1", "qm2", "dqm1
 /// For each state of [`STATES`], its index in the physics' layout (`Robot::me_state`:
 /// `q1, dq1, qm1, dqm1, q2, ...`).
 const PHYSICS: [usize; ME_STATES] = [0, 4, 1, 5, 2, 6, 3, 7];
-/// The inputs the accelerations depend on directly. (`depends_on` is one list for the
-/// output and the derivative: the states the derivatives also depend on are not listed,
-/// see the report of issue 19: an output that is a state cannot depend on itself.)
+/// The inputs the accelerations depend on directly (nothing else depends on an input).
 const TORQUES: &[&str] = &["tau1", "tau2"];
+
+// The states each output and derivative depends on (Model Exchange knowns, the modes
+// held). The ModelStructure is one for every joint model and mode (they are parameters
+// and discrete states), so each list is the union over them of the exact dependencies
+// of `dynamics` and `outputs_of` (jointdf-physics), with the slaving of the state setter
+// (a locked motor's `qm`, `dqm` follow the link's `q`, `dq`; a stuck joint's `dq` is 0):
+// - `ddq_i`: the inertia `M(q2)`, the Coriolis/centrifugal terms `c(q2, dq)` and gravity
+//   `g(q1, q2)` couple both links; friction adds `Bv dq_i`; a flexible joint's spring
+//   `Km (qm - q)` drives its link. No motor velocity reaches a link (a flexible joint's
+//   damping `Bm dqm` acts on the motor, a backlash motor in free play exerts nothing, a
+//   locked motor's `dqm` is slaved): `q1 q2 dq1 dq2 qm1 qm2`.
+// - `ddqm_i`: a locked motor's is the link's `ddq_i`; a flexible motor's
+//   `(tau - Bm dqm - Km (qm - q)) / Jm` adds `dqm_i`; a motor in free play `tau / Jm`:
+//   `ddq_i`'s and `dqm_i`.
+// - `dq_i` (`der(q_i)`, and the output): the state `dq_i`.
+// - `dqm_i` (`der(qm_i)`, and the output): `dqm_i` for a separate motor, `dq_i` for a
+//   locked one.
+// - the outputs `q_i`: the state `q_i` (itself); `qm_i`: `qm_i`, or `q_i` (+- h/2 in
+//   contact) for a locked motor.
+// - `energy`: kinetic (`dq`, `M(q2)`, a separate motor's `dqm`), gravity (`q1 q2`) and
+//   spring (`qm - q`) energy: every state.
+// - `impacts_i`: a count of past impacts, changed only by the event update: none.
+// Checked against finite differences of the FMU in tests/test_robot2r_description.py.
+const DDQ_STATES: &[&str] = &["q1", "q2", "dq1", "dq2", "qm1", "qm2"];
+const DDQM1_STATES: &[&str] = &["q1", "q2", "dq1", "dq2", "qm1", "qm2", "dqm1"];
+const DDQM2_STATES: &[&str] = &["q1", "q2", "dq1", "dq2", "qm1", "qm2", "dqm2"];
 
 type V = Variable<Robot2R>;
 
@@ -66,14 +90,20 @@ static VARIABLES: [V; 51] = [
         |m, v| m.tau[1] = v,
     )
     .unit("N.m"),
-    V::real_out("q1", "Link angle of joint 1", |m| m.out.q[0]).unit("rad"),
-    V::real_out("q2", "Link angle of joint 2", |m| m.out.q[1]).unit("rad"),
+    V::real_out("q1", "Link angle of joint 1", |m| m.out.q[0])
+        .unit("rad")
+        .depends_on_states(&["q1"]),
+    V::real_out("q2", "Link angle of joint 2", |m| m.out.q[1])
+        .unit("rad")
+        .depends_on_states(&["q2"]),
     V::real_out("dq1", "Link velocity of joint 1", |m| m.out.dq[0])
         .unit("rad/s")
-        .derivative_of("q1"),
+        .derivative_of("q1")
+        .depends_on_states(&["dq1"]),
     V::real_out("dq2", "Link velocity of joint 2", |m| m.out.dq[1])
         .unit("rad/s")
-        .derivative_of("q2"),
+        .derivative_of("q2")
+        .depends_on_states(&["dq2"]),
     V::real_out(
         "ddq1",
         "Link acceleration of joint 1 (depends directly on the torques)",
@@ -81,7 +111,8 @@ static VARIABLES: [V; 51] = [
     )
     .unit("rad/s2")
     .derivative_of("dq1")
-    .depends_on(TORQUES),
+    .depends_on(TORQUES)
+    .depends_on_states(DDQ_STATES),
     V::real_out(
         "ddq2",
         "Link acceleration of joint 2 (depends directly on the torques)",
@@ -89,39 +120,45 @@ static VARIABLES: [V; 51] = [
     )
     .unit("rad/s2")
     .derivative_of("dq2")
-    .depends_on(TORQUES),
+    .depends_on(TORQUES)
+    .depends_on_states(DDQ_STATES),
     V::real_out(
         "qm1",
         "Motor angle of joint 1 (the link angle for rigid and friction joints, +-h1/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)",
         |m| m.out.qm[0],
     )
-    .unit("rad"),
+    .unit("rad")
+    .depends_on_states(&["q1", "qm1"]),
     V::real_out(
         "qm2",
         "Motor angle of joint 2 (the link angle for rigid and friction joints, +-h2/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)",
         |m| m.out.qm[1],
     )
-    .unit("rad"),
+    .unit("rad")
+    .depends_on_states(&["q2", "qm2"]),
     V::real_out(
         "dqm1",
         "Motor velocity of joint 1 (the link velocity for rigid and friction joints and in backlash contact)",
         |m| m.out.dqm[0],
     )
     .unit("rad/s")
-    .derivative_of("qm1"),
+    .derivative_of("qm1")
+    .depends_on_states(&["dq1", "dqm1"]),
     V::real_out(
         "dqm2",
         "Motor velocity of joint 2 (the link velocity for rigid and friction joints and in backlash contact)",
         |m| m.out.dqm[1],
     )
     .unit("rad/s")
-    .derivative_of("qm2"),
+    .derivative_of("qm2")
+    .depends_on_states(&["dq2", "dqm2"]),
     V::real_out(
         "energy",
         "Kinetic + spring + gravity potential energy",
         |m| m.out.energy,
     )
-    .unit("J"),
+    .unit("J")
+    .depends_on_states(&STATES),
     V::integer_out("impacts1", "Backlash impacts of joint 1 so far", |m| {
         m.out.impacts[0]
     }),
@@ -441,7 +478,8 @@ static VARIABLES: [V; 51] = [
     )
     .unit("rad/s2")
     .derivative_of("dqm1")
-    .depends_on(TORQUES),
+    .depends_on(TORQUES)
+    .depends_on_states(DDQM1_STATES),
     V::real_local(
         "ddqm2",
         "Motor acceleration of joint 2 (the link's where the motor is locked to it)",
@@ -449,7 +487,8 @@ static VARIABLES: [V; 51] = [
     )
     .unit("rad/s2")
     .derivative_of("dqm2")
-    .depends_on(TORQUES),
+    .depends_on(TORQUES)
+    .depends_on_states(DDQM2_STATES),
 ];
 
 static INFO: ModelInfo = ModelInfo {
