@@ -64,11 +64,12 @@ EXPECTED_VARIABLES = {
         "tau_max": ("Real", "parameter", "tunable", "N.m"),
     },
 }
-# Outputs and the inputs (and, for Model Exchange, the states) they depend on directly
-# (order is a parameter, so the VSC's outputs depend on all six inputs).
+# Outputs and the inputs they depend on directly (order is a parameter, so the VSC's
+# outputs depend on all six inputs). Beside them the Model Exchange states, the PID's
+# integral: which ones, test_pid_model_structure_covers_the_numerical_sparsity.
 EXPECTED_DEPENDENCIES = {
     "VSC": {"tau": set(VSC_INPUTS), "sigma": set(VSC_INPUTS)},
-    "PID": {"tau": set(PID_INPUTS) | {"integral"}},
+    "PID": {"tau": set(PID_INPUTS)},
 }
 
 
@@ -133,11 +134,41 @@ def test_model_description_matches_interface(name):
     outputs = {u.variable.name: u for u in md.outputs}
     assert set(outputs) == set(EXPECTED_DEPENDENCIES[name]), \
         f"ModelStructure/Outputs lists {sorted(outputs)}"
+    states = {u.variable.derivative.name for u in md.derivatives}
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
     for out, deps in EXPECTED_DEPENDENCIES[name].items():
         listed = outputs[out].dependencies
-        if listed is not None:  # None: attribute absent, i.e. depends on all knowns
-            assert {d.name for d in listed} == deps, \
-                f"{out} dependencies {sorted(d.name for d in listed)}, expected {sorted(deps)}"
+        assert listed is not None, f"{out}: no dependencies attribute (depends on every known)"
+        got = {d.name for d in listed}
+        assert got & inputs == deps, \
+            f"{out} depends on inputs {sorted(got & inputs)}, expected {sorted(deps)}"
+        assert got - inputs <= states, f"{out} depends on {sorted(got - inputs - states)}"
+
+
+def test_pid_model_structure_covers_the_numerical_sparsity():
+    """The PID as Model Exchange at random inputs and integrals (tau unsaturated): tau and
+    der(integral) change, in central differences, only with knowns they are declared to
+    depend on; and every declared dependency shows (none is spurious)."""
+    import numpy as np
+    from me_master import MeInstance
+    from me_sparsity import declared, missing, numerical, to_continuous_time
+
+    md = Model.get("PID").md
+    rng = np.random.default_rng(19)
+    inst = MeInstance("PID", dict(tau_max=1e6))
+    union: dict[str, set[str]] = {}
+    try:
+        to_continuous_time(inst)
+        for _ in range(4):
+            inst.set(**dict(zip(PID_INPUTS, rng.uniform(-1, 1, len(PID_INPUTS)))))
+            inst.set_states(rng.uniform(-1, 1, 1))
+            found = numerical(inst, md)
+            assert not missing(found, md), f"undeclared {missing(found, md)}"
+            for n, deps in found.items():
+                union.setdefault(n, set()).update(deps)
+    finally:
+        inst.free()
+    assert union == declared(md), f"numerical {union}, declared {declared(md)}"
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)

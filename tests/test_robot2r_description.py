@@ -3,9 +3,11 @@
 fmpy's validator and fmutool -check find no problem; only fmi2* symbols are exported,
 all 34 of FMI 2.0 Co-Simulation; names, types, causalities, variabilities, units,
 declared ranges and defaults (Tables I-IV, g = 0) are those of INTERFACE.md; the
-ModelStructure: ddq1/ddq2 depend on tau1, tau2, nothing else on an input. Also the start
-values are read back and used, the outputs in initialization mode are the initial state,
-and the start time is honoured.
+ModelStructure: ddq1/ddq2 depend on tau1, tau2, nothing else on an input, and the states
+each output and derivative is declared to depend on cover (and are no more than) what
+finite differences of the Model Exchange FMU show in every pair of joint modes
+(me_sparsity.py). Also the start values are read back and used, the outputs in
+initialization mode are the initial state, and the start time is honoured.
 
 Helpers: robot2r_common.py and fmus_common.py (a missing FMU skips this module).
 """
@@ -152,16 +154,26 @@ def test_model_description_matches_interface():
     assert not problems, "\n".join(problems)
 
 
+STATES = ("q1", "q2", "dq1", "dq2", "qm1", "qm2", "dqm1", "dqm2")
+
+
 def test_model_structure_dependencies():
+    """The input part of the dependencies is exactly INTERFACE.md's (ddq1/ddq2 on tau1,
+    tau2, nothing else on an input); the rest are continuous states, the Model Exchange
+    knowns (which ones: test_model_structure_covers_the_numerical_sparsity); in
+    InitialUnknowns, where the states are calculated, no state."""
     md = RobotModel.the().md
+    assert [u.variable.derivative.name for u in md.derivatives] == list(STATES)
     outs = {u.variable.name: u for u in md.outputs}
     assert set(outs) == set(OUTPUTS), f"ModelStructure/Outputs lists {sorted(outs)}"
-    for name, u in outs.items():
-        want = {"tau1", "tau2"} if name in ("ddq1", "ddq2") else set()
+    for u in [*md.outputs, *md.derivatives]:
+        name = u.variable.name
+        want = {"tau1", "tau2"} if name in ("ddq1", "ddq2", "ddqm1", "ddqm2") else set()
         assert u.dependencies is not None, (
-            f"{name}: no dependencies attribute, i.e. it depends on every input")
+            f"{name}: no dependencies attribute, i.e. it depends on every known")
         got = {d.name for d in u.dependencies}
-        assert got == want, f"{name} depends on {sorted(got)}, expected {sorted(want)}"
+        assert got & {"tau1", "tau2"} == want, f"{name} depends on inputs {sorted(got)}"
+        assert got - want <= set(STATES), f"{name} depends on {sorted(got - want - set(STATES))}"
     init = {u.variable.name: u for u in md.initialUnknowns}
     assert set(OUTPUTS) <= set(init), f"InitialUnknowns lacks {sorted(set(OUTPUTS) - set(init))}"
     for name in OUTPUTS:
@@ -170,6 +182,103 @@ def test_model_structure_dependencies():
         inputs = deps & {"tau1", "tau2"}
         want = {"tau1", "tau2"} if name in ("ddq1", "ddq2") else set()
         assert inputs == want, f"InitialUnknowns: {name} depends on inputs {sorted(inputs)}"
+    for name, u in init.items():
+        deps = set() if u.dependencies is None else {d.name for d in u.dependencies}
+        assert not deps & set(STATES), f"InitialUnknowns: {name} depends on states"
+
+
+# How each joint is put in a mode: its parameters (the suffix of joint i is i + 1), and
+# its part of a state (q, dq, qm, dqm) from link values q, dq and random numbers r in
+# [-1, 1]. "contact": the motor just past the positive side of the play at the link's
+# velocity (the event closes the contact without an impulse, which the coupled inertia
+# would pass to the other joint) and a torque that keeps it there.
+JOINT_MODES = {
+    "rigid": (dict(model=0), lambda q, dq, h, r: (q, dq, q, dq)),
+    "sliding": (dict(model=1, dq_0=0.5), lambda q, dq, h, r: (q, 0.6 + 0.4 * r[0], q, 0.0)),
+    "stuck": (dict(model=1, Fs=1e5, dq_0=0.0), lambda q, dq, h, r: (q, 0.0, q, 0.0)),
+    "free": (dict(model=2, eps=0.0), lambda q, dq, h, r: (q, dq, q + h / 4 * r[0], r[1])),
+    "contact": (dict(model=2, eps=0.0, tau=500.0),
+                lambda q, dq, h, r: (q, dq, q + h / 2 + 1e-9, dq)),
+    "flexible": (dict(model=3), lambda q, dq, h, r: (q, dq, q + 1e-4 * r[0], r[1])),
+}
+
+
+def _robot_me(modes, rng):
+    """Robot2R as Model Exchange (coupled, with gravity), joint i in modes[i], at a
+    random state of those modes, in continuous-time mode."""
+    from me_master import MeInstance
+    from me_sparsity import event, to_continuous_time
+
+    params = dict(g=9.81, decoupled=False, q1_0=0.3, q2_0=-0.4)
+    for i, mode in enumerate(modes):
+        for k, v in JOINT_MODES[mode][0].items():
+            key = {"dq_0": f"dq{i + 1}_0", "tau": f"tau{i + 1}"}.get(k, f"{k}{i + 1}")
+            params[key] = v
+    inst = MeInstance("Robot2R", params)
+    to_continuous_time(inst)
+    inst.set_states(_point(inst, modes, rng))
+    event(inst)
+    return inst
+
+
+def _point(inst, modes, rng):
+    x = np.zeros(8)
+    for i, mode in enumerate(modes):
+        q, dq = rng.uniform(-1, 1, 2)
+        h = inst.get(f"h{i + 1}")[0]
+        x[[i, 2 + i, 4 + i, 6 + i]] = JOINT_MODES[mode][1](q, dq, h, rng.uniform(-1, 1, 2))
+    return x
+
+
+def _check_modes(inst, modes):
+    """The modes as the state setter shows them: a locked motor's qm is slaved to the link
+    (a set value ignored), a stuck joint's dq is 0; in contact qm - q = h/2."""
+    x0 = inst.states()
+    for i, mode in enumerate(modes):
+        x = x0.copy()
+        x[4 + i] += 1e-3
+        x[2 + i] += 0.1
+        inst.set_states(x)
+        got = inst.states()
+        inst.set_states(x0)
+        locked = got[4 + i] == x0[4 + i]
+        assert locked == (mode not in ("free", "flexible")), f"joint {i + 1} not {mode}"
+        assert (got[2 + i] == 0.0) == (mode == "stuck"), f"joint {i + 1} not {mode}"
+        if mode == "contact":
+            h = inst.get(f"h{i + 1}")[0]
+            assert abs(x0[4 + i] - x0[i] - h / 2) < 1e-12, f"joint {i + 1} not in contact"
+
+
+def test_model_structure_covers_the_numerical_sparsity():
+    """Robot2R as Model Exchange, every pair of joint modes (rigid, friction sliding and
+    stuck, backlash free play and contact, flexible), three random states each: every
+    derivative and output that a central difference in a state or a torque changes is
+    declared dependent on it. And the declaration is no looser than the union of what
+    the differences show over all of these cases (no spurious dependency)."""
+    from me_sparsity import declared, missing, numerical
+
+    md = RobotModel.the().md
+    rng = np.random.default_rng(19)
+    union: dict[str, set[str]] = {}
+    problems = []
+    for modes in [(a, b) for a in JOINT_MODES for b in JOINT_MODES]:
+        inst = _robot_me(modes, rng)
+        try:
+            _check_modes(inst, modes)
+            for k in range(3):
+                if k:
+                    inst.set_states(_point(inst, modes, rng))
+                found = numerical(inst, md)
+                for name, deps in found.items():
+                    union.setdefault(name, set()).update(deps)
+                if gap := missing(found, md):
+                    problems.append(f"{modes} at {inst.states()}: undeclared {gap}")
+        finally:
+            inst.free()
+    assert not problems, "\n".join(problems)
+    decl = declared(md)
+    loose = {n: decl[n] - union.get(n, set()) for n in decl if decl[n] - union.get(n, set())}
+    assert not loose, f"declared but never seen: {loose}"
 
 
 def test_start_values_are_read_back_and_used():
