@@ -38,7 +38,7 @@
 //! injects energy), and a fixed-step master with fmpy's rule ("from > 0 to <= 0") never
 //! counts "0 -> < 0". So after an impact that rebounds, the indicator of that side is
 //! the **separating relative velocity** `-s (dqm - dq)` (the derivative of the distance,
-//! > 0) until it crosses 0, the **apex** of the rebound (an event that changes no state),
+//! positive) until it crosses 0, the **apex** of the rebound (an event that changes no state),
 //! and the distance again from there (> 0: the excursion), whose crossing is the next
 //! impact. Two events per rebound, each a crossing from > 0 (`Robot::me_rebound` holds
 //! the side; [`Robot::advance`] never sets it, Co-Simulation is unchanged). An impulse
