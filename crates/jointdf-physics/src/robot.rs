@@ -81,7 +81,7 @@ mod params;
 mod testutil;
 
 pub use arm::{AdvanceError, Robot};
-pub use exchange::{ME_EVENT_INDICATORS, ME_STATES, MeEventUpdate, MeJacobian};
+pub use exchange::{ME_EVENT_INDICATORS, ME_ROOT_TIME, ME_STATES, MeEventUpdate, MeJacobian};
 pub use impact::{ACCUMULATION_TIME, IMPACT_SPEED};
 pub use modes::{JointEvent, JointEventKind, JointMode};
 pub use outputs::{Outputs, OutputsCache, PreparedOutputs};

@@ -20,7 +20,9 @@
 //! side in contact, 1 otherwise. In a settled state they are all `>= 0`; an event is one
 //! going below 0. [`Robot::me_event_update`] takes the indicators that are `<= 0` at the
 //! current state as the crossed ones (the importer has located the root and stands on
-//! its far side or on it), applies their resets in index order (re-evaluating the
+//! its far side or on it), and a backlash side's indicator that is `> 0` but falls to 0
+//! within the importer's root resolution ([`ME_ROOT_TIME`]: it stands on the near
+//! side, as fmpy's CVode may, counting the root as passed), applies their resets in index order (re-evaluating the
 //! indicators after each, as a reset may move the other joint), then settles the modes
 //! for the current torques with the accumulation rule of Co-Simulation, so an importer
 //! never grinds on a Zeno impact sequence. A reset the state does not confirm (an
@@ -37,8 +39,8 @@
 //! no crossing, and the next event of the other joint applies a late impact that
 //! injects energy), and a fixed-step master with fmpy's rule ("from > 0 to <= 0") never
 //! counts "0 -> < 0". So after an impact that rebounds, the indicator of that side is
-//! the **separating relative velocity** `-s (dqm - dq)` (the derivative of the distance,
-//! > 0) until it crosses 0, the **apex** of the rebound (an event that changes no state),
+//! the **separating relative velocity** `-s (dqm - dq)` (the derivative of the
+//! distance, > 0) until it crosses 0, the **apex** of the rebound (an event that changes no state),
 //! and the distance again from there (> 0: the excursion), whose crossing is the next
 //! impact. Two events per rebound, each a crossing from > 0 (`Robot::me_rebound` holds
 //! the side; [`Robot::advance`] never sets it, Co-Simulation is unchanged). An impulse
@@ -69,6 +71,13 @@ use jointdf_util::solve2;
 pub const ME_STATES: usize = 8;
 /// Number of event indicators of the Model Exchange view (two per joint).
 pub const ME_EVENT_INDICATORS: usize = 4;
+
+/// Time resolution (s, relative to `1 + |t|`) of an importer's root location: an
+/// indicator of a backlash side that is `> 0` at an event update but would reach 0
+/// within it counts as crossed (see [`Robot::me_event_update`]). CVode locates roots to
+/// `100 eps (|t| + |h|)`, about 2e-14 (1 + |t|); rebounds shorter than
+/// [`ACCUMULATION_TIME`](super::impact::ACCUMULATION_TIME) are merged anyway.
+pub const ME_ROOT_TIME: f64 = 1e-12;
 
 /// What [`Robot::me_event_update`] (or [`Robot::me_settle`]) did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -207,6 +216,39 @@ impl Robot {
         z
     }
 
+    /// Whether indicator `k` counts as crossed at an event update: `<= 0`, or, for a
+    /// side of a backlash joint in free play (its distance, or its separating velocity
+    /// before the apex) falling to 0, `> 0` by less than it falls in
+    /// [`ME_ROOT_TIME`]` (1 + |t|)` plus the rounding of the state (the importer located the root and stands on its near side: fmpy's CVode reports
+    /// such a state and then counts the root as passed, so refusing the reset there let
+    /// the motor through the wall without another event).
+    fn me_crossed(&self, c: &Consts, tau: [f64; 2], k: usize) -> bool {
+        let z = self.me_indicators(c, tau)[k];
+        if z <= 0.0 {
+            return true;
+        }
+        let i = k / 2;
+        if c.j[i].model != JointModel::Backlash || self.hy.modes[i] != JointMode::Free {
+            return false;
+        }
+        let s = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
+        let x = &self.hy.x;
+        // The rate of the indicator: d/dt of the distance `h/2 - s (qm - q)`, or of the
+        // separating velocity `-s (dqm - dq)`.
+        // The rate of the indicator, and its rounding in the ME state (`qm - q` is set
+        // from two angles).
+        let (rate, rounding) = if self.me_rebound[i] == s {
+            let d = dynamics(c, &self.hy.modes, x, tau);
+            let v = x[IW + i].abs() + x[IDQ + i].abs();
+            (-s * (d.ddqm[i] - d.ddq[i]), v)
+        } else {
+            let q = x[IQ + i].abs() + (x[IQ + i] + x[ID + i]).abs();
+            (-s * (x[IW + i] - x[IDQ + i]), q)
+        };
+        rate < 0.0
+            && z <= -rate * ME_ROOT_TIME * (1.0 + self.t.abs()) + 4.0 * f64::EPSILON * rounding
+    }
+
     /// After an event update: a backlash joint in free play at a side of its play (just
     /// off an impact) moving away from it rebounds from that side; one at a side not
     /// moving away does not; one inside its play keeps its rebound while it still moves
@@ -256,7 +298,8 @@ impl Robot {
     }
 
     /// The event update of Model Exchange at the current time and state for the torques
-    /// `tau`: the resets of the crossed indicators (those `<= 0`), then
+    /// `tau`: the resets of the crossed indicators (those `<= 0`, and a backlash side's
+    /// that falls to 0 within [`ME_ROOT_TIME`]), then
     /// [`me_settle`](Self::me_settle) (see the module docs). Refused for non-finite
     /// torques.
     pub fn me_event_update(&mut self, tau: [f64; 2]) -> Result<MeEventUpdate, String> {
@@ -272,7 +315,7 @@ impl Robot {
         let rebound0 = self.me_rebound;
         if events {
             for k in 0..ME_EVENT_INDICATORS {
-                if self.me_indicators(&c, tau)[k] > 0.0 {
+                if !self.me_crossed(&c, tau, k) {
                     continue;
                 }
                 let i = k / 2;
@@ -280,7 +323,7 @@ impl Robot {
                     // The apex: the side's indicator is its distance again, an impact
                     // only if the excursion is below the state's resolution.
                     self.me_rebound[i] = 0.0;
-                    if self.me_indicators(&c, tau)[k] > 0.0 {
+                    if !self.me_crossed(&c, tau, k) {
                         continue;
                     }
                 }
