@@ -235,3 +235,104 @@ fn rigid_free_swing_conserves_energy() {
     assert!(moved > 0.5, "the arm swings");
     assert!(worst < 1e-8 * e0.abs().max(1.0), "energy drift {worst:e}");
 }
+
+/// Integrates `r` to `t_end` as fmpy's CVode drives it: a root is a sign change of an
+/// indicator from `> 0` (as the importer last saw it) to `<= 0` over a step; it is
+/// located by bisection and the event update is called on its **near** side (the
+/// indicator still `> 0` by rounding, as CVode's interpolated state may be). When the
+/// update reports no change the importer keeps its far-side view of the indicators (the
+/// root counts as passed, CVode is not restarted), otherwise it restarts from the new
+/// indicators. Returns the number of events and the largest excursion of a motor beyond
+/// its play, `max |qm - q| - h/2`.
+fn me_advance_near_side(r: &mut Robot, t_end: f64, tau: [f64; 2], h: f64) -> (usize, f64) {
+    let hh = [0.5 * r.params().joints[0].h, 0.5 * r.params().joints[1].h];
+    let out = |s: &[f64; 8]| {
+        (0..2)
+            .map(|i| (s[4 * i + 2] - s[4 * i]).abs() - hh[i])
+            .fold(f64::MIN, f64::max)
+    };
+    let mut seen = r.me_event_indicators(tau);
+    let (mut events, mut worst) = (0, out(&r.me_state()));
+    let at = |w: &mut Robot, s: &[f64; 8]| {
+        w.set_me_state(s).unwrap();
+        w.me_event_indicators(tau)
+    };
+    while r.time() < t_end {
+        let t = r.time();
+        let dt = h.min(t_end - t);
+        let mut w = r.clone();
+        let s1 = rk4(r, &mut w, tau, dt);
+        let root = |z: &[f64; 4]| (0..4).any(|k| seen[k] > 0.0 && z[k] <= 0.0);
+        let z1 = at(&mut w, &s1);
+        if !root(&z1) {
+            seen = z1;
+            worst = worst.max(out(&s1));
+            r.set_me_state(&s1).unwrap();
+            r.set_time(if dt < h { t_end } else { t + dt }).unwrap();
+            continue;
+        }
+        let (mut lo, mut hi) = (0.0, 1.0);
+        let (mut s_lo, mut z_hi) = (r.me_state(), z1);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            let s = rk4(r, &mut w, tau, mid * dt);
+            let z = at(&mut w, &s);
+            if root(&z) {
+                (hi, z_hi) = (mid, z);
+            } else {
+                (lo, s_lo) = (mid, s);
+            }
+        }
+        worst = worst.max(out(&s_lo));
+        r.set_me_state(&s_lo).unwrap();
+        r.set_time(t + lo * dt).unwrap();
+        let u = r.me_event_update(tau).unwrap();
+        seen = if u.states_changed || u.modes_changed || u.indicators_switched {
+            r.me_event_indicators(tau)
+        } else {
+            z_hi
+        };
+        worst = worst.max(out(&r.me_state()));
+        events += 1;
+        assert!(events < 100_000, "no progress at t = {}", r.time());
+    }
+    (events, worst)
+}
+
+/// The coupled arm, both joints backlash at eps 0.8 under constant torques (the fmpy
+/// CVode run in which the motor passed through the wall at t = 0.63 s): an importer
+/// that stands on the near side of each root gets every impact and apex all the same,
+/// the motors never leave the play, the events stay bounded, and the run agrees with
+/// the far-side driver's before the accumulating sequence.
+#[test]
+fn near_side_event_updates_never_leave_the_play() {
+    let p = params(JointModel::Backlash, 0.8);
+    let tau = [3.0, -2.0];
+    let mut near = Robot::new(p.clone()).unwrap();
+    let mut far = Robot::new(p).unwrap();
+    near.me_settle(tau).unwrap();
+    far.me_settle(tau).unwrap();
+    let (mut events, mut worst, mut dev): (usize, f64, f64) = (0, 0.0, 0.0);
+    for k in 1..=1000 {
+        let t1 = k as f64 * COMM;
+        let (e, w) = me_advance_near_side(&mut near, t1, tau, 1e-4);
+        me_advance(&mut far, t1, tau, 1e-4);
+        (events, worst) = (events + e, worst.max(w));
+        if t1 <= 0.6 {
+            let (a, b) = (near.me_state(), far.me_state());
+            dev = dev.max((0..8).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max));
+        }
+    }
+    let impacts = near.me_outputs(tau).impacts;
+    let n = (impacts[0] + impacts[1]) as usize;
+    println!(
+        "near side: {events} events, {impacts:?} impacts, out of the play by {worst:e} rad, {dev:e} from the far-side run before 0.6 s"
+    );
+    assert!(n > 20, "no accumulating sequence: {impacts:?}");
+    assert!(worst < 1e-12, "a motor left its play by {worst:e} rad");
+    assert!(events <= 2 * n + 10, "{events} events for {n} impacts");
+    assert!(
+        dev < 1e-9,
+        "near and far side runs differ by {dev:e} before 0.6 s"
+    );
+}
