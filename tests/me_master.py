@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import DOP853
 
-from conftest import FMU_PATHS
 from fmus_common import CALLBACKS, Model
 from fmpy.fmi2 import FMU2Model, fmi2True
 
@@ -198,8 +197,7 @@ class MeLoop:
 
     def enter_event_mode_all(self, initial=False):
         """Event iteration of every FMU (after initialization the FMUs are in event
-        mode already); then continuous-time mode. Whether any state changed."""
-        changed = False
+        mode already); then continuous-time mode."""
         for p in self.parts:
             if not initial:
                 p.fmu.enterEventMode()
@@ -210,12 +208,10 @@ class MeLoop:
             for p in self.parts:
                 any_change |= p.event_iteration()
                 self.set_inputs()
-            changed |= any_change
             if not any_change:
                 break
         for p in self.parts:
             p.fmu.enterContinuousTimeMode()
-        return changed
 
     # -- the integration ----------------------------------------------------------------
     def run(self, t_end, rtol=1e-10, atol=1e-12, t_out=None) -> Trajectory:
@@ -278,4 +274,4 @@ class MeLoop:
             p.free()
 
 
-__all__ = ["FMU_PATHS", "Joint", "MeLoop", "Trajectory"]
+__all__ = ["Joint", "MeLoop", "Trajectory"]

@@ -772,8 +772,7 @@ impl Model for Robot2R {
                 "q1" | "q2" | "qm1" | "qm2" => {
                     // States: q itself; qm itself or, when slaved, q (plus a constant).
                     let j = usize::from(name.ends_with('2'));
-                    let slaved = name.starts_with("qm") && !robot.modes()[j].separate_motor();
-                    let k = if name.starts_with("qm") && !slaved {
+                    let k = if name.starts_with("qm") && robot.modes()[j].separate() {
                         2
                     } else {
                         0

@@ -233,10 +233,9 @@ impl Robot {
         }
         let s = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
         let x = &self.hy.x;
-        // The rate of the indicator: d/dt of the distance `h/2 - s (qm - q)`, or of the
-        // separating velocity `-s (dqm - dq)`.
-        // The rate of the indicator, and its rounding in the ME state (`qm - q` is set
-        // from two angles).
+        // The rate of the indicator (d/dt of the separating velocity `-s (dqm - dq)`
+        // before the apex, of the distance `h/2 - s (qm - q)` after it) and its rounding
+        // in the ME state (`qm - q` is set from two angles).
         let (rate, rounding) = if self.me_rebound[i] == s {
             let d = dynamics(c, &self.hy.modes, x, tau);
             let v = x[IW + i].abs() + x[IDQ + i].abs();

@@ -54,14 +54,10 @@ impl JointMode {
         }
     }
 
-    /// Whether the motor moves on its own (free play, flexible), not locked to its link
-    /// (its Model Exchange states are then not slaved).
-    pub fn separate_motor(self) -> bool {
-        self.separate()
-    }
-
-    /// Whether the motor state is integrated separately (free play, flexible).
-    pub(super) fn separate(self) -> bool {
+    /// Whether the motor state is integrated separately (free play, flexible): the motor
+    /// moves on its own, not locked to its link (its Model Exchange states are then not
+    /// slaved).
+    pub fn separate(self) -> bool {
         matches!(self, JointMode::Free | JointMode::Flexible)
     }
 }
