@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Robot2R" guid="{fc89cf15-9be5-0b5a-7490-24e586c3644f}" description="Planar 2R robot arm with friction, dynamic backlash with impacts, or flexibility at each joint" author="jointdf" version="0.1.0" generationTool="jointdf fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="4">
+<fmiModelDescription fmiVersion="2.0" modelName="Robot2R" guid="{59433024-8990-7ca1-d940-8382c151ae16}" description="Planar 2R robot arm with friction, dynamic backlash with impacts, or flexibility at each joint" author="jointdf" version="0.1.0" generationTool="jointdf fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="4">
   <ModelExchange modelIdentifier="Robot2R" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="Robot2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -85,20 +85,20 @@
       <Real derivative="6" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 9 -->
-    <ScalarVariable name="qm1" valueReference="8" description="Motor angle of joint 1 (the link angle for rigid and friction joints, +-h1/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)" causality="output" variability="continuous">
+    <ScalarVariable name="qm1" valueReference="8" description="Motor angle of joint 1 (the link angle for rigid and friction joints, +-h1/2 from it in backlash contact)" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 10 -->
-    <ScalarVariable name="qm2" valueReference="9" description="Motor angle of joint 2 (the link angle for rigid and friction joints, +-h2/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)" causality="output" variability="continuous">
+    <ScalarVariable name="qm2" valueReference="9" description="Motor angle of joint 2 (the link angle for rigid and friction joints, +-h2/2 from it in backlash contact)" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 11 -->
     <ScalarVariable name="dqm1" valueReference="10" description="Motor velocity of joint 1 (the link velocity for rigid and friction joints and in backlash contact)" causality="output" variability="continuous">
-      <Real derivative="9" unit="rad/s"/>
+      <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- index 12 -->
     <ScalarVariable name="dqm2" valueReference="11" description="Motor velocity of joint 2 (the link velocity for rigid and friction joints and in backlash contact)" causality="output" variability="continuous">
-      <Real derivative="10" unit="rad/s"/>
+      <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- index 13 -->
     <ScalarVariable name="energy" valueReference="12" description="Kinetic + spring + gravity potential energy" causality="output" variability="continuous">
@@ -249,12 +249,28 @@
       <Integer start="100000" min="1"/>
     </ScalarVariable>
     <!-- index 50 -->
-    <ScalarVariable name="ddqm1" valueReference="49" description="Motor acceleration of joint 1 (the link&apos;s where the motor is locked to it)" causality="local" variability="continuous">
-      <Real derivative="11" unit="rad/s2"/>
+    <ScalarVariable name="qrel1" valueReference="49" description="Motor angle of joint 1 relative to its link, qm1 - q1 (the position in the play, the spring&apos;s deflection; 0, or +-h1/2 in backlash contact, where the motor is locked to the link, and a value set there is ignored)" causality="local" variability="continuous">
+      <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 51 -->
-    <ScalarVariable name="ddqm2" valueReference="50" description="Motor acceleration of joint 2 (the link&apos;s where the motor is locked to it)" causality="local" variability="continuous">
-      <Real derivative="12" unit="rad/s2"/>
+    <ScalarVariable name="qrel2" valueReference="50" description="Motor angle of joint 2 relative to its link, qm2 - q2 (the position in the play, the spring&apos;s deflection; 0, or +-h2/2 in backlash contact, where the motor is locked to the link, and a value set there is ignored)" causality="local" variability="continuous">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <!-- index 52 -->
+    <ScalarVariable name="dqrel1" valueReference="51" description="Motor velocity of joint 1 relative to its link, dqm1 - dq1 (0 where the motor is locked to the link)" causality="local" variability="continuous">
+      <Real derivative="50" unit="rad/s"/>
+    </ScalarVariable>
+    <!-- index 53 -->
+    <ScalarVariable name="dqrel2" valueReference="52" description="Motor velocity of joint 2 relative to its link, dqm2 - dq2 (0 where the motor is locked to the link)" causality="local" variability="continuous">
+      <Real derivative="51" unit="rad/s"/>
+    </ScalarVariable>
+    <!-- index 54 -->
+    <ScalarVariable name="ddqrel1" valueReference="53" description="Motor acceleration of joint 1 relative to its link, ddqm1 - ddq1 (0 where the motor is locked to the link)" causality="local" variability="continuous">
+      <Real derivative="52" unit="rad/s2"/>
+    </ScalarVariable>
+    <!-- index 55 -->
+    <ScalarVariable name="ddqrel2" valueReference="54" description="Motor acceleration of joint 2 relative to its link, ddqm2 - ddq2 (0 where the motor is locked to the link)" causality="local" variability="continuous">
+      <Real derivative="53" unit="rad/s2"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -263,25 +279,25 @@
       <Unknown index="4" dependencies="4"/>
       <Unknown index="5" dependencies="5"/>
       <Unknown index="6" dependencies="6"/>
-      <Unknown index="7" dependencies="1 2 3 4 5 6 9 10"/>
-      <Unknown index="8" dependencies="1 2 3 4 5 6 9 10"/>
-      <Unknown index="9" dependencies="3 9"/>
-      <Unknown index="10" dependencies="4 10"/>
-      <Unknown index="11" dependencies="5 11"/>
-      <Unknown index="12" dependencies="6 12"/>
-      <Unknown index="13" dependencies="3 4 5 6 9 10 11 12"/>
+      <Unknown index="7" dependencies="1 2 3 4 5 6 50 51"/>
+      <Unknown index="8" dependencies="1 2 3 4 5 6 50 51"/>
+      <Unknown index="9" dependencies="3 50"/>
+      <Unknown index="10" dependencies="4 51"/>
+      <Unknown index="11" dependencies="5 52"/>
+      <Unknown index="12" dependencies="6 53"/>
+      <Unknown index="13" dependencies="3 4 5 6 50 51 52 53"/>
       <Unknown index="14" dependencies=""/>
       <Unknown index="15" dependencies=""/>
     </Outputs>
     <Derivatives>
       <Unknown index="5" dependencies="5"/>
       <Unknown index="6" dependencies="6"/>
-      <Unknown index="7" dependencies="1 2 3 4 5 6 9 10"/>
-      <Unknown index="8" dependencies="1 2 3 4 5 6 9 10"/>
-      <Unknown index="11" dependencies="5 11"/>
-      <Unknown index="12" dependencies="6 12"/>
-      <Unknown index="50" dependencies="1 2 3 4 5 6 9 10 11"/>
-      <Unknown index="51" dependencies="1 2 3 4 5 6 9 10 12"/>
+      <Unknown index="7" dependencies="1 2 3 4 5 6 50 51"/>
+      <Unknown index="8" dependencies="1 2 3 4 5 6 50 51"/>
+      <Unknown index="52" dependencies="52"/>
+      <Unknown index="53" dependencies="53"/>
+      <Unknown index="54" dependencies="1 2 3 4 5 6 50 51 52"/>
+      <Unknown index="55" dependencies="1 2 3 4 5 6 50 51 53"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="3" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
@@ -297,8 +313,12 @@
       <Unknown index="13" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
       <Unknown index="14" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
       <Unknown index="15" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
-      <Unknown index="50" dependencies="1 2 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
-      <Unknown index="51" dependencies="1 2 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
+      <Unknown index="50" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
+      <Unknown index="51" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
+      <Unknown index="52" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
+      <Unknown index="53" dependencies="16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
+      <Unknown index="54" dependencies="1 2 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
+      <Unknown index="55" dependencies="1 2 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -154,7 +154,7 @@ def test_model_description_matches_interface():
     assert not problems, "\n".join(problems)
 
 
-STATES = ("q1", "q2", "dq1", "dq2", "qm1", "qm2", "dqm1", "dqm2")
+STATES = ("q1", "q2", "dq1", "dq2", "qrel1", "qrel2", "dqrel1", "dqrel2")
 
 
 def test_model_structure_dependencies():
@@ -168,7 +168,7 @@ def test_model_structure_dependencies():
     assert set(outs) == set(OUTPUTS), f"ModelStructure/Outputs lists {sorted(outs)}"
     for u in [*md.outputs, *md.derivatives]:
         name = u.variable.name
-        want = {"tau1", "tau2"} if name in ("ddq1", "ddq2", "ddqm1", "ddqm2") else set()
+        want = {"tau1", "tau2"} if name in ("ddq1", "ddq2", "ddqrel1", "ddqrel2") else set()
         assert u.dependencies is not None, (
             f"{name}: no dependencies attribute, i.e. it depends on every known")
         got = {d.name for d in u.dependencies}
@@ -188,18 +188,18 @@ def test_model_structure_dependencies():
 
 
 # How each joint is put in a mode: its parameters (the suffix of joint i is i + 1), and
-# its part of a state (q, dq, qm, dqm) from link values q, dq and random numbers r in
+# its part of a state (q, dq, qrel, dqrel) from link values q, dq and random numbers r in
 # [-1, 1]. "contact": the motor just past the positive side of the play at the link's
 # velocity (the event closes the contact without an impulse, which the coupled inertia
 # would pass to the other joint) and a torque that keeps it there.
 JOINT_MODES = {
-    "rigid": (dict(model=0), lambda q, dq, h, r: (q, dq, q, dq)),
-    "sliding": (dict(model=1, dq_0=0.5), lambda q, dq, h, r: (q, 0.6 + 0.4 * r[0], q, 0.0)),
-    "stuck": (dict(model=1, Fs=1e5, dq_0=0.0), lambda q, dq, h, r: (q, 0.0, q, 0.0)),
-    "free": (dict(model=2, eps=0.0), lambda q, dq, h, r: (q, dq, q + h / 4 * r[0], r[1])),
+    "rigid": (dict(model=0), lambda q, dq, h, r: (q, dq, 0.0, 0.0)),
+    "sliding": (dict(model=1, dq_0=0.5), lambda q, dq, h, r: (q, 0.6 + 0.4 * r[0], 0.0, 0.0)),
+    "stuck": (dict(model=1, Fs=1e5, dq_0=0.0), lambda q, dq, h, r: (q, 0.0, 0.0, 0.0)),
+    "free": (dict(model=2, eps=0.0), lambda q, dq, h, r: (q, dq, h / 4 * r[0], r[1])),
     "contact": (dict(model=2, eps=0.0, tau=500.0),
-                lambda q, dq, h, r: (q, dq, q + h / 2 + 1e-9, dq)),
-    "flexible": (dict(model=3), lambda q, dq, h, r: (q, dq, q + 1e-4 * r[0], r[1])),
+                lambda q, dq, h, r: (q, dq, h / 2 + 1e-9, 0.0)),
+    "flexible": (dict(model=3), lambda q, dq, h, r: (q, dq, 1e-4 * r[0], r[1])),
 }
 
 
@@ -231,8 +231,8 @@ def _point(inst, modes, rng):
 
 
 def _check_modes(inst, modes):
-    """The modes as the state setter shows them: a locked motor's qm is slaved to the link
-    (a set value ignored), a stuck joint's dq is 0; in contact qm - q = h/2."""
+    """The modes as the state setter shows them: a locked motor's qrel is slaved (a set
+    value ignored), a stuck joint's dq is 0; in contact qrel = h/2."""
     x0 = inst.states()
     for i, mode in enumerate(modes):
         x = x0.copy()
@@ -246,7 +246,7 @@ def _check_modes(inst, modes):
         assert (got[2 + i] == 0.0) == (mode == "stuck"), f"joint {i + 1} not {mode}"
         if mode == "contact":
             h = inst.get(f"h{i + 1}")[0]
-            assert abs(x0[4 + i] - x0[i] - h / 2) < 1e-12, f"joint {i + 1} not in contact"
+            assert abs(x0[4 + i] - h / 2) < 1e-12, f"joint {i + 1} not in contact"
 
 
 def test_model_structure_covers_the_numerical_sparsity():

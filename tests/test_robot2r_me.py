@@ -59,15 +59,11 @@ def run(start, fmi_type):
     return res
 
 
-# At eps = 0.8 an impact sequence accumulates; its tail (rebounds of ~1e-11 rad) is below
-# what CVode resolves of the play when it integrates qm and q separately (its error in
-# qm - q is ~rtol |q|), so the ME run ends the sequence in contact earlier than the CS
-# integrator, which keeps the play itself as a state (atol 1e-14), and the trajectories
-# part after that (README, "Model Exchange"). Up to then they agree: the test below.
-EPS08_KNOWN_LIMIT = pytest.mark.xfail(
-    strict=True, reason="eps 0.8: ME ends accumulating impact sequences earlier than CS")
-PARAMS = [pytest.param(c, marks=EPS08_KNOWN_LIMIT) if c == "backlash eps 0.8" else c
-          for c in CASES]
+# The backlash cases at 0 < eps < 1 end accumulating impact sequences (both joints at
+# once on the coupled arm, 0.637 s at eps 0.8): the same counts need the relative motor
+# states (CVode's error in qm - q is then ~rtol h/2, not ~rtol |q|) and a merge of the
+# sequence where the rebounds are still well resolved (ACCUMULATION_TIME, 1e-4 s).
+PARAMS = list(CASES)
 
 
 @pytest.mark.parametrize("case", PARAMS)
@@ -103,27 +99,34 @@ def test_me_matches_co_simulation(case):
         assert cs["dq2"][-1] != 0.0, "joint 2 slips"
 
 
-def test_eps08_agrees_until_the_first_accumulated_sequence():
-    """The eps 0.8 run of the known limit above, on what holds: ME and CS agree to 1e-6
-    rad with the same impact counts until the first accumulating sequence ends (0.6 s
-    here), the links never leave the play, and the events stay bounded."""
+def test_eps08_sequences_agree_at_tighter_tolerances_and_stay_in_the_play():
+    """The accumulating eps 0.8 run at rtol 1e-11 and 1e-12 as well: the same impact
+    counts as CS and closer trajectories (the agreement is CVode's error, not a tuned
+    coincidence at one tolerance), the motors never out of the play, events bounded."""
     start = CASES["backlash eps 0.8"][0]
-    me, cs = run(start, "ModelExchange"), run(start, "CoSimulation")
+    cs = run(start, "CoSimulation")
+    assert cs["impacts1"][-1] > 20, "no accumulating sequence in the run"
     grid = np.arange(len(cs)) * DT
-    idx = np.array([int(np.argmin(np.abs(me["time"] - t))) for t in grid])
-    early = grid <= 0.6
-    worst = max(float(np.max(np.abs(me[a][idx][early] - cs[a][early]))) for a in ANGLES)
-    assert worst < 1e-6, f"ME and CS differ by {worst:e} rad before 0.6 s"
-    for k in ("impacts1", "impacts2"):
-        assert np.array_equal(me[k][idx][early], cs[k][early]), f"{k} differ before 0.6 s"
-    assert cs["impacts1"][idx.size - 1] > 20, "no accumulating sequence in the run"
-    half_h = 0.5 * 0.018
-    for j in ("1", "2"):
-        out = np.max(np.abs(me["q" + j] - me["qm" + j])) - half_h
-        assert out < 1e-9, f"joint {j} left its play by {out:e} rad"
-    events = int(np.sum(np.diff(me["time"]) == 0.0))
-    impacts = int(cs["impacts1"][-1] + cs["impacts2"][-1])
-    assert events <= 2 * impacts + 10, f"{events} events for {impacts} impacts"
+    last = None
+    for rtol in (1e-11, 1e-12):
+        me = simulate_fmu(FMU, fmi_type="ModelExchange", solver="CVode",
+                          relative_tolerance=rtol, record_events=True, stop_time=STOP,
+                          output_interval=DT, start_values=start, output=OUT)
+        idx = np.array([int(np.argmin(np.abs(me["time"] - t))) for t in grid])
+        worst = max(float(np.max(np.abs(me[a][idx] - cs[a]))) for a in ANGLES)
+        print(f"rtol {rtol:g}: max |ME - CS| {worst:.2e} rad")
+        for k in ("impacts1", "impacts2"):
+            assert np.array_equal(me[k][idx], cs[k]), f"rtol {rtol:g}: {k} differ"
+        assert worst < 1e-8, f"rtol {rtol:g}: ME and CS differ by {worst:e} rad"
+        if last is not None:
+            assert worst < last, "a tighter tolerance did not bring ME closer to CS"
+        last = worst
+        for j in ("1", "2"):
+            out = np.max(np.abs(me["q" + j] - me["qm" + j])) - 0.5 * 0.018
+            assert out < 1e-12, f"joint {j} left its play by {out:e} rad"
+        events = int(np.sum(np.diff(me["time"]) == 0.0))
+        impacts = int(cs["impacts1"][-1] + cs["impacts2"][-1])
+        assert events <= 2 * impacts + 10, f"{events} events for {impacts} impacts"
 
 
 def test_validate_fmu_and_fmutool_check():

@@ -37,10 +37,14 @@ pub struct Robot2R {
 }
 
 /// The continuous states of Model Exchange, in the order of their derivatives in the
-/// table (`dq1, dq2, ddq1, ddq2, dqm1, dqm2, ddqm1, ddqm2`).
-const STATES: [&str; ME_STATES] = ["q1", "q2", "dq1", "dq2", "qm1", "qm2", "dqm1", "dqm2"];
+/// table (`dq1, dq2, ddq1, ddq2, dqrel1, dqrel2, ddqrel1, ddqrel2`): the links, and the
+/// motors relative to them (`qrel = qm - q`, `dqrel = dqm - dq`; why relative: the
+/// physics' `exchange` module).
+const STATES: [&str; ME_STATES] = [
+    "q1", "q2", "dq1", "dq2", "qrel1", "qrel2", "dqrel1", "dqrel2",
+];
 /// For each state of [`STATES`], its index in the physics' layout (`Robot::me_state`:
-/// `q1, dq1, qm1, dqm1, q2, ...`).
+/// `q1, dq1, qrel1, dqrel1, q2, ...`).
 const PHYSICS: [usize; ME_STATES] = [0, 4, 1, 5, 2, 6, 3, 7];
 /// The inputs the accelerations depend on directly (nothing else depends on an input).
 const TORQUES: &[&str] = &["tau1", "tau2"];
@@ -49,31 +53,30 @@ const TORQUES: &[&str] = &["tau1", "tau2"];
 // held). The ModelStructure is one for every joint model and mode (they are parameters
 // and discrete states), so each list is the union over them of the exact dependencies
 // of `dynamics` and `outputs_of` (jointdf-physics), with the slaving of the state setter
-// (a locked motor's `qm`, `dqm` follow the link's `q`, `dq`; a stuck joint's `dq` is 0):
+// (a locked motor's `qrel`, `dqrel` are constant; a stuck joint's `dq` is 0):
 // - `ddq_i`: the inertia `M(q2)`, the Coriolis/centrifugal terms `c(q2, dq)` and gravity
 //   `g(q1, q2)` couple both links; friction adds `Bv dq_i`; a flexible joint's spring
-//   `Km (qm - q)` drives its link. No motor velocity reaches a link (a flexible joint's
-//   damping `Bm dqm` acts on the motor, a backlash motor in free play exerts nothing, a
-//   locked motor's `dqm` is slaved): `q1 q2 dq1 dq2 qm1 qm2`.
-// - `ddqm_i`: a locked motor's is the link's `ddq_i`; a flexible motor's
-//   `(tau - Bm dqm - Km (qm - q)) / Jm` adds `dqm_i`; a motor in free play `tau / Jm`:
-//   `ddq_i`'s and `dqm_i`.
-// - `dq_i` (`der(q_i)`, and the output): the state `dq_i`.
-// - `dqm_i` (`der(qm_i)`, and the output): `dqm_i` for a separate motor, `dq_i` for a
-//   locked one.
-// - the outputs `q_i`: the state `q_i` (itself); `qm_i`: `qm_i`, or `q_i` (+- h/2 in
-//   contact) for a locked motor.
+//   `Km qrel` drives its link. No motor velocity reaches a link (a flexible joint's
+//   damping `Bm dqm` acts on the motor, a backlash motor in free play exerts nothing):
+//   `q1 q2 dq1 dq2 qrel1 qrel2`.
+// - `ddqrel_i = ddqm_i - ddq_i`: 0 for a locked motor; a flexible motor's
+//   `(tau - Bm (dq + dqrel) - Km qrel) / Jm`, a motor in free play `tau / Jm`, less the
+//   link's: `ddq_i`'s and `dqrel_i`.
+// - `dq_i` (`der(q_i)`, and the output): the state `dq_i`; `dqrel_i` (`der(qrel_i)`):
+//   itself.
+// - the outputs `q_i`: the state `q_i` (itself); `qm_i = q_i + qrel_i`; `dqm_i = dq_i +
+//   dqrel_i`.
 // - `energy`: kinetic (`dq`, `M(q2)`, a separate motor's `dqm`), gravity (`q1 q2`) and
-//   spring (`qm - q`) energy: every state.
+//   spring (`qrel`) energy: every state.
 // - `impacts_i`: a count of past impacts, changed only by the event update: none.
 // Checked against finite differences of the FMU in tests/test_robot2r_description.py.
-const DDQ_STATES: &[&str] = &["q1", "q2", "dq1", "dq2", "qm1", "qm2"];
-const DDQM1_STATES: &[&str] = &["q1", "q2", "dq1", "dq2", "qm1", "qm2", "dqm1"];
-const DDQM2_STATES: &[&str] = &["q1", "q2", "dq1", "dq2", "qm1", "qm2", "dqm2"];
+const DDQ_STATES: &[&str] = &["q1", "q2", "dq1", "dq2", "qrel1", "qrel2"];
+const DDQREL1_STATES: &[&str] = &["q1", "q2", "dq1", "dq2", "qrel1", "qrel2", "dqrel1"];
+const DDQREL2_STATES: &[&str] = &["q1", "q2", "dq1", "dq2", "qrel1", "qrel2", "dqrel2"];
 
 type V = Variable<Robot2R>;
 
-static VARIABLES: [V; 51] = [
+static VARIABLES: [V; 55] = [
     V::real(
         "tau1",
         Input,
@@ -124,34 +127,32 @@ static VARIABLES: [V; 51] = [
     .depends_on_states(DDQ_STATES),
     V::real_out(
         "qm1",
-        "Motor angle of joint 1 (the link angle for rigid and friction joints, +-h1/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)",
+        "Motor angle of joint 1 (the link angle for rigid and friction joints, +-h1/2 from it in backlash contact)",
         |m| m.out.qm[0],
     )
     .unit("rad")
-    .depends_on_states(&["q1", "qm1"]),
+    .depends_on_states(&["q1", "qrel1"]),
     V::real_out(
         "qm2",
-        "Motor angle of joint 2 (the link angle for rigid and friction joints, +-h2/2 from it in backlash contact; as a Model Exchange state, set values of a locked motor are ignored)",
+        "Motor angle of joint 2 (the link angle for rigid and friction joints, +-h2/2 from it in backlash contact)",
         |m| m.out.qm[1],
     )
     .unit("rad")
-    .depends_on_states(&["q2", "qm2"]),
+    .depends_on_states(&["q2", "qrel2"]),
     V::real_out(
         "dqm1",
         "Motor velocity of joint 1 (the link velocity for rigid and friction joints and in backlash contact)",
         |m| m.out.dqm[0],
     )
     .unit("rad/s")
-    .derivative_of("qm1")
-    .depends_on_states(&["dq1", "dqm1"]),
+    .depends_on_states(&["dq1", "dqrel1"]),
     V::real_out(
         "dqm2",
         "Motor velocity of joint 2 (the link velocity for rigid and friction joints and in backlash contact)",
         |m| m.out.dqm[1],
     )
     .unit("rad/s")
-    .derivative_of("qm2")
-    .depends_on_states(&["dq2", "dqm2"]),
+    .depends_on_states(&["dq2", "dqrel2"]),
     V::real_out(
         "energy",
         "Kinetic + spring + gravity potential energy",
@@ -469,26 +470,55 @@ static VARIABLES: [V; 51] = [
         |m, v| m.params.solver.max_steps = u32::try_from(v).unwrap_or(1),
     )
     .range(Some(1.0), None),
-    // Model Exchange: the derivatives of the motor velocities (at the end of the
-    // table, so that the value references of the Co-Simulation variables stay).
+    // Model Exchange: the motors relative to the links, states and derivatives (at the
+    // end of the table, so that the value references of the Co-Simulation variables
+    // stay).
     V::real_local(
-        "ddqm1",
-        "Motor acceleration of joint 1 (the link's where the motor is locked to it)",
-        |m| m.ddqm(0),
+        "qrel1",
+        "Motor angle of joint 1 relative to its link, qm1 - q1 (the position in the play, the spring's deflection; 0, or +-h1/2 in backlash contact, where the motor is locked to the link, and a value set there is ignored)",
+        |m| m.relative(0, 2),
+    )
+    .unit("rad"),
+    V::real_local(
+        "qrel2",
+        "Motor angle of joint 2 relative to its link, qm2 - q2 (the position in the play, the spring's deflection; 0, or +-h2/2 in backlash contact, where the motor is locked to the link, and a value set there is ignored)",
+        |m| m.relative(1, 2),
+    )
+    .unit("rad"),
+    V::real_local(
+        "dqrel1",
+        "Motor velocity of joint 1 relative to its link, dqm1 - dq1 (0 where the motor is locked to the link)",
+        |m| m.relative(0, 3),
+    )
+    .unit("rad/s")
+    .derivative_of("qrel1")
+    .depends_on_states(&["dqrel1"]),
+    V::real_local(
+        "dqrel2",
+        "Motor velocity of joint 2 relative to its link, dqm2 - dq2 (0 where the motor is locked to the link)",
+        |m| m.relative(1, 3),
+    )
+    .unit("rad/s")
+    .derivative_of("qrel2")
+    .depends_on_states(&["dqrel2"]),
+    V::real_local(
+        "ddqrel1",
+        "Motor acceleration of joint 1 relative to its link, ddqm1 - ddq1 (0 where the motor is locked to the link)",
+        |m| m.relative_acceleration(0),
     )
     .unit("rad/s2")
-    .derivative_of("dqm1")
+    .derivative_of("dqrel1")
     .depends_on(TORQUES)
-    .depends_on_states(DDQM1_STATES),
+    .depends_on_states(DDQREL1_STATES),
     V::real_local(
-        "ddqm2",
-        "Motor acceleration of joint 2 (the link's where the motor is locked to it)",
-        |m| m.ddqm(1),
+        "ddqrel2",
+        "Motor acceleration of joint 2 relative to its link, ddqm2 - ddq2 (0 where the motor is locked to the link)",
+        |m| m.relative_acceleration(1),
     )
     .unit("rad/s2")
-    .derivative_of("dqm2")
+    .derivative_of("dqrel2")
     .depends_on(TORQUES)
-    .depends_on_states(DDQM2_STATES),
+    .depends_on_states(DDQREL2_STATES),
 ];
 
 static INFO: ModelInfo = ModelInfo {
@@ -518,23 +548,39 @@ fn arm(robot: &Option<Robot>) -> Result<&Robot, String> {
 }
 
 impl Robot2R {
-    /// The motor acceleration of joint `i` (the local `ddqm_i`): the derivative of `dqm_i`
-    /// at the current state, the modes held in Model Exchange and settled for the
-    /// torques in Co-Simulation (as `ddq`).
-    fn ddqm(&self, i: usize) -> f64 {
+    /// Entry `k` of joint `i` of the physics' Model Exchange state (`qrel_i` for 2,
+    /// `dqrel_i` for 3; with `derivative`, of its derivative) at the current state, the
+    /// modes held in Model Exchange and settled for the torques in Co-Simulation (as the
+    /// outputs).
+    fn me_entry(&self, i: usize, k: usize, derivative: bool) -> f64 {
         let Some(robot) = &self.robot else {
             return 0.0;
         };
-        let d = if self.me {
-            robot.me_derivatives(self.tau)
-        } else {
-            let mut settled = robot.clone();
-            match settled.me_settle(self.tau) {
-                Ok(_) => settled.me_derivatives(self.tau),
-                Err(_) => return f64::NAN,
+        let at = |r: &Robot| {
+            if derivative {
+                r.me_derivatives(self.tau)[4 * i + k]
+            } else {
+                r.me_state()[4 * i + k]
             }
         };
-        d[4 * i + 3]
+        if self.me {
+            return at(robot);
+        }
+        let mut settled = robot.clone();
+        match settled.me_settle(self.tau) {
+            Ok(_) => at(&settled),
+            Err(_) => f64::NAN,
+        }
+    }
+
+    /// The local `qrel_i` (`k` = 2) or `dqrel_i` (`k` = 3).
+    fn relative(&self, i: usize, k: usize) -> f64 {
+        self.me_entry(i, k, false)
+    }
+
+    /// The local `ddqrel_i`: the derivative of `dqrel_i`.
+    fn relative_acceleration(&self, i: usize) -> f64 {
+        self.me_entry(i, 3, true)
     }
 
     /// The value reference of each state of [`STATES`] and of the torques.
@@ -668,6 +714,16 @@ impl Model for Robot2R {
         Ok(())
     }
 
+    fn nominals(&self, n: &mut [f64]) {
+        let nominal = match &self.robot {
+            Some(robot) => robot.me_nominals(),
+            None => Robot::new(self.params.clone()).map_or([1.0; ME_STATES], |r| r.me_nominals()),
+        };
+        for (nk, &p) in n.iter_mut().zip(&PHYSICS) {
+            *nk = nominal[p];
+        }
+    }
+
     fn set_time(&mut self, t: f64) {
         if let Some(robot) = self.robot.as_mut() {
             // The layer passes finite times only; a refused one leaves the time.
@@ -762,35 +818,36 @@ impl Model for Robot2R {
         };
         for (&vr, out) in unknowns.iter().zip(dv_unknown.iter_mut()) {
             let name = VARIABLES.get(vr as usize).map_or("", |v| v.name);
-            // A physics index `p` (joint `p / 4`, `q dq qm dqm` by `p % 4`).
-            let (joint, what) = match name {
+            // Physics indices: joint `j` at `4 j`, `q dq qrel dqrel` by `p % 4`; the
+            // rows of the Jacobian are their derivatives.
+            let j = usize::from(name.ends_with('2'));
+            let sep = robot.modes()[j].separate();
+            *out = match name {
                 "energy" => {
                     let g = robot.me_energy_gradient();
-                    *out = (0..ME_STATES).map(|j| g[j] * ds[j]).sum();
-                    continue;
+                    (0..ME_STATES).map(|k| g[k] * ds[k]).sum()
                 }
-                "q1" | "q2" | "qm1" | "qm2" => {
-                    // States: q itself; qm itself or, when slaved, q (plus a constant).
-                    let j = usize::from(name.ends_with('2'));
-                    let k = if name.starts_with("qm") && robot.modes()[j].separate() {
-                        2
+                // States: themselves (a slaved one is a constant).
+                "q1" | "q2" => ds[4 * j],
+                "qrel1" | "qrel2" => {
+                    if sep {
+                        ds[4 * j + 2]
                     } else {
-                        0
-                    };
-                    *out = ds[4 * j + k];
-                    continue;
+                        0.0
+                    }
                 }
-                "dq1" | "dq2" => (usize::from(name.ends_with('2')), 0),
-                "ddq1" | "ddq2" => (usize::from(name.ends_with('2')), 1),
-                "dqm1" | "dqm2" => (usize::from(name.ends_with('2')), 2),
-                "ddqm1" | "ddqm2" => (usize::from(name.ends_with('2')), 3),
+                "qm1" | "qm2" => ds[4 * j] + if sep { ds[4 * j + 2] } else { 0.0 },
+                "dq1" | "dq2" => row(4 * j),
+                "ddq1" | "ddq2" => row(4 * j + 1),
+                "dqrel1" | "dqrel2" => row(4 * j + 2),
+                "ddqrel1" | "ddqrel2" => row(4 * j + 3),
+                "dqm1" | "dqm2" => row(4 * j) + row(4 * j + 2),
                 _ => {
                     return Err(format!(
                         "value reference {vr} is no derivative or Real output of Robot2R"
                     ));
                 }
             };
-            *out = row(4 * joint + what);
         }
         Ok(())
     }

@@ -7,9 +7,11 @@
 use fmi2_export::{Events, Model, Value};
 use jointdf_fmus::robot2r::Robot2R;
 
-const STATES: [&str; 8] = ["q1", "q2", "dq1", "dq2", "qm1", "qm2", "dqm1", "dqm2"];
+const STATES: [&str; 8] = [
+    "q1", "q2", "dq1", "dq2", "qrel1", "qrel2", "dqrel1", "dqrel2",
+];
 const DERIVATIVES: [&str; 8] = [
-    "dq1", "dq2", "ddq1", "ddq2", "dqm1", "dqm2", "ddqm1", "ddqm2",
+    "dq1", "dq2", "ddq1", "ddq2", "dqrel1", "dqrel2", "ddqrel1", "ddqrel2",
 ];
 const OUTPUTS: [&str; 11] = [
     "q1", "q2", "dq1", "dq2", "ddq1", "ddq2", "qm1", "qm2", "dqm1", "dqm2", "energy",
@@ -99,11 +101,19 @@ fn state_vector_is_the_tables_and_derivatives_are_its_derivative_variables() {
             );
         }
         // Locked motors (rigid, friction) are slaved: their set values are ignored.
+        // The motor outputs are the link's plus the relative states.
         for j in 0..2 {
             if models[j] <= 1 {
-                assert_eq!(x[4 + j], x[j], "{models:?} qm{}", j + 1);
-                assert_eq!(x[6 + j], x[2 + j], "{models:?} dqm{}", j + 1);
+                assert_eq!(
+                    (x[4 + j], x[6 + j]),
+                    (0.0, 0.0),
+                    "{models:?} joint {}",
+                    j + 1
+                );
             }
+            let (qm, dqm) = (real(&m, ["qm1", "qm2"][j]), real(&m, ["dqm1", "dqm2"][j]));
+            assert!((qm - (x[j] + x[4 + j])).abs() <= 1e-15 * (1.0 + qm.abs()));
+            assert!((dqm - (x[2 + j] + x[6 + j])).abs() <= 1e-15 * (1.0 + dqm.abs()));
         }
         let mut z = [0.0; 4];
         m.event_indicators(&mut z).unwrap();

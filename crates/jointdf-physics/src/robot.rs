@@ -50,13 +50,14 @@
 //!
 //! **Accumulation**: after an impact, if the pushing torque drives the motor back into
 //! the wall with relative acceleration `a > 0`, the rebound of speed `v` returns after
-//! `2 v / a`. When that return time is below [`ACCUMULATION_TIME`] (a thousandth of a
-//! 1 ms communication step) and the contact torque has the pushing sign, the impact
-//! sequence is taken as accumulated: a last inelastic impulse and contact mode. Which
-//! contacts close is the solution of the complementarity problem on the contact torques
-//! (closed contacts push, open sides do not close). A contact ends when its torque
-//! changes sign. With `h = 0` the joint is in permanent
-//! contact (the side changes without an impact when the torque reverses).
+//! `2 v / a`. When that return time is below [`ACCUMULATION_TIME`] (a tenth of a 1 ms
+//! communication step; the rebound's excursion `a T^2 / 8` is then still resolved by a
+//! Model Exchange importer, so both interfaces merge the same impact) and the contact
+//! torque has the pushing sign, the impact sequence is taken as accumulated: a last
+//! inelastic impulse and contact mode. Which contacts close is the solution of the
+//! complementarity problem on the contact torques (closed contacts push, open sides do
+//! not close). A contact ends when its torque changes sign. With `h = 0` the joint is in
+//! permanent contact (the side changes without an impact when the torque reverses).
 //!
 //! # Energy
 //!

@@ -243,12 +243,12 @@ fn rigid_free_swing_conserves_energy() {
 /// update reports no change the importer keeps its far-side view of the indicators (the
 /// root counts as passed, CVode is not restarted), otherwise it restarts from the new
 /// indicators. Returns the number of events and the largest excursion of a motor beyond
-/// its play, `max |qm - q| - h/2`.
+/// its play, `max |qrel| - h/2`.
 fn me_advance_near_side(r: &mut Robot, t_end: f64, tau: [f64; 2], h: f64) -> (usize, f64) {
     let hh = [0.5 * r.params().joints[0].h, 0.5 * r.params().joints[1].h];
     let out = |s: &[f64; 8]| {
         (0..2)
-            .map(|i| (s[4 * i + 2] - s[4 * i]).abs() - hh[i])
+            .map(|i| s[4 * i + 2].abs() - hh[i])
             .fold(f64::MIN, f64::max)
     };
     let mut seen = r.me_event_indicators(tau);

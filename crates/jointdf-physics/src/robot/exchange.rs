@@ -5,12 +5,18 @@
 //!
 //! # State layout
 //!
-//! `[q1, dq1, qm1, dqm1, q2, dq2, qm2, dqm2]`, the derivatives
-//! `[dq1, ddq1, dqm1, ddqm1, q2, ...]`. For a joint whose motor is locked to its link
-//! (rigid, friction, backlash in contact) the motor states are **slaved**: `qm = q`
-//! (`q + side h/2` in contact), `dqm = dq`, their derivatives the link's, and a value an
-//! importer sets for them is ignored (replaced by the slaved value). A stuck friction
-//! joint's velocity is slaved to 0 in the same way (the stick constraint).
+//! `[q1, dq1, qrel1, dqrel1, q2, ...]`: per joint the link angle and velocity, and the
+//! motor **relative to the link**, `qrel = qm - q` and `dqrel = dqm - dq` (the position in
+//! the play, the spring's deflection), the derivatives `[dq1, ddq1, dqrel1, ddqrel1, q2,
+//! ...]`. Relative, because an importer's integrator controls the error of each state
+//! relative to its own size (and its nominal, [`Robot::me_nominals`]): a rebound off a
+//! wall is an excursion of `qm - q` far below `|q|`, which an importer that integrates `qm`
+//! and `q` separately cannot resolve (its error in the difference is ~rtol `|q|`), as the
+//! Co-Simulation integrator, which carries the offset itself, does. For a joint whose
+//! motor is locked to its link (rigid, friction, backlash in contact) the relative states
+//! are **slaved**: `qrel = 0` (`side h/2` in contact), `dqrel = 0`, their derivatives 0,
+//! and a value an importer sets for them is ignored (replaced by the slaved value). A
+//! stuck friction joint's velocity is slaved to 0 in the same way (the stick constraint).
 //!
 //! # Events
 //!
@@ -51,12 +57,11 @@
 //! velocity 0 with a separating acceleration: its distance indicator starts at 0 and
 //! grows, no rebound (nothing returns within a step).
 //!
-//! Limit: an importer resolves a rebound only if its excursion `v^2 / (2 a)` is above
-//! its error in `qm - q` (CVode at rtol 1e-10 on angles of order 1: ~1e-10 rad, whereas
-//! Co-Simulation integrates the offset itself at atol 1e-14); the tail of a Zeno
-//! sequence below that is merged into contact earlier than Co-Simulation merges it (at a
-//! return time of [`ACCUMULATION_TIME`](super::impact::ACCUMULATION_TIME)), with fewer
-//! impacts counted.
+//! An importer resolves a rebound if its excursion `v^2 / (2 a)` is above its error in
+//! `qrel` (CVode at rtol 1e-10 with the nominal `h/2`: ~1e-12 rad); a sequence is merged
+//! into contact, in both interfaces, once a rebound's return time falls below
+//! [`ACCUMULATION_TIME`](super::impact::ACCUMULATION_TIME), where its excursion is still
+//! far above that error, so an importer counts the impacts Co-Simulation counts.
 
 use super::arm::Robot;
 use super::dynamics::{Sys, dynamics};
@@ -105,7 +110,8 @@ fn rebound_index(i: usize, s: f64) -> usize {
     if s > 0.0 { 2 * i } else { 2 * i + 1 }
 }
 
-/// ME index of joint `i`'s link angle, link velocity, motor angle, motor velocity.
+/// ME index of joint `i`'s link angle, link velocity, relative motor angle `qm - q`,
+/// relative motor velocity `dqm - dq`.
 const fn me(i: usize) -> [usize; 4] {
     [4 * i, 4 * i + 1, 4 * i + 2, 4 * i + 3]
 }
@@ -116,44 +122,59 @@ impl Robot {
         let x = &self.hy.x;
         let mut s = [0.0; ME_STATES];
         for i in 0..2 {
-            let [q, dq, qm, dqm] = me(i);
+            let [q, dq, qr, dqr] = me(i);
             s[q] = x[IQ + i];
             s[dq] = x[IDQ + i];
             // As `Robot::outputs`: the motor angle is offset only for a separate body.
-            s[qm] = if self.params.joints[i].model.has_separate_motor() {
-                x[IQ + i] + x[ID + i]
-            } else {
-                x[IQ + i]
-            };
-            s[dqm] = if self.hy.modes[i].separate() {
-                x[IW + i]
-            } else {
-                x[IDQ + i]
-            };
+            if self.params.joints[i].model.has_separate_motor() {
+                s[qr] = x[ID + i];
+            }
+            if self.hy.modes[i].separate() {
+                s[dqr] = x[IW + i] - x[IDQ + i];
+            }
         }
         s
     }
 
+    /// The nominal values of [`me_state`](Self::me_state) (FMI
+    /// `fmi2GetNominalsOfContinuousStates`; an importer scales its absolute tolerance by
+    /// them): 1, except the relative motor angle: half the play of a backlash joint, the
+    /// deflection under 1 N m (`1 / Km`) of a flexible one, each within `[1e-6, 1]`.
+    pub fn me_nominals(&self) -> [f64; ME_STATES] {
+        let mut n = [1.0; ME_STATES];
+        for i in 0..2 {
+            let jp = &self.params.joints[i];
+            let scale = match jp.model {
+                JointModel::Backlash if jp.h > 0.0 => 0.5 * jp.h,
+                JointModel::Flexible if jp.km > 0.0 => 1.0 / jp.km,
+                _ => 1.0,
+            };
+            n[me(i)[2]] = scale.clamp(1e-6, 1.0);
+        }
+        n
+    }
+
     /// Sets the continuous state from the Model Exchange layout, the modes held. Slaved
-    /// values are ignored (see the module docs). A motor angle that the current offset
-    /// `qm - q` reproduces keeps that offset bit for bit (so `set(get())` changes
-    /// nothing and a state projected onto a side of the play stays on it). Refused,
-    /// changing nothing, when a value is not finite.
+    /// values are ignored (see the module docs). A relative motor velocity that the
+    /// current velocities reproduce keeps the motor velocity bit for bit (so
+    /// `set(get())` changes nothing). Refused, changing nothing, when a value is not
+    /// finite.
     pub fn set_me_state(&mut self, s: &[f64; ME_STATES]) -> Result<(), String> {
         if let Some(k) = s.iter().position(|v| !v.is_finite()) {
             return Err(format!("continuous state {k} = {} is not finite", s[k]));
         }
         let x = &mut self.hy.x;
         for i in 0..2 {
-            let [q, dq, qm, dqm] = me(i);
+            let [q, dq, qr, dqr] = me(i);
             let mode = self.hy.modes[i];
+            let (dq0, dqr0) = (x[IDQ + i], x[IW + i] - x[IDQ + i]);
             x[IQ + i] = s[q];
             x[IDQ + i] = if mode == JointMode::Stuck { 0.0 } else { s[dq] };
             if mode.separate() {
-                if s[q] + x[ID + i] != s[qm] {
-                    x[ID + i] = s[qm] - s[q];
+                x[ID + i] = s[qr];
+                if x[IDQ + i] != dq0 || s[dqr] != dqr0 {
+                    x[IW + i] = x[IDQ + i] + s[dqr];
                 }
-                x[IW + i] = s[dqm];
             } else if mode.contact_side().is_some() {
                 // The gap stays at its side, the motor velocity follows the link's.
                 x[IW + i] = x[IDQ + i];
@@ -180,15 +201,13 @@ impl Robot {
         let d = dynamics(&c, &self.hy.modes, x, tau);
         let mut ds = [0.0; ME_STATES];
         for i in 0..2 {
-            let [q, dq, qm, dqm] = me(i);
+            let [q, dq, qr, dqr] = me(i);
             ds[q] = x[IDQ + i];
             ds[dq] = d.ddq[i];
+            // A locked motor's relative states are constant (0, or the side in contact).
             if self.hy.modes[i].separate() {
-                ds[qm] = x[IW + i];
-                ds[dqm] = d.ddqm[i];
-            } else {
-                ds[qm] = x[IDQ + i];
-                ds[dqm] = d.ddq[i];
+                ds[qr] = x[IW + i] - x[IDQ + i];
+                ds[dqr] = d.ddqm[i] - d.ddq[i];
             }
         }
         ds
@@ -235,14 +254,13 @@ impl Robot {
         let x = &self.hy.x;
         // The rate of the indicator (d/dt of the separating velocity `-s (dqm - dq)`
         // before the apex, of the distance `h/2 - s (qm - q)` after it) and its rounding
-        // in the ME state (`qm - q` is set from two angles).
+        // (the relative velocity is carried as two absolute ones).
         let (rate, rounding) = if self.me_rebound[i] == s {
             let d = dynamics(c, &self.hy.modes, x, tau);
             let v = x[IW + i].abs() + x[IDQ + i].abs();
             (-s * (d.ddqm[i] - d.ddq[i]), v)
         } else {
-            let q = x[IQ + i].abs() + (x[IQ + i] + x[ID + i]).abs();
-            (-s * (x[IW + i] - x[IDQ + i]), q)
+            (-s * (x[IW + i] - x[IDQ + i]), x[ID + i].abs())
         };
         rate < 0.0
             && z <= -rate * ME_ROOT_TIME * (1.0 + self.t.abs()) + 4.0 * f64::EPSILON * rounding
@@ -356,23 +374,19 @@ impl Robot {
         let acc = acceleration_partials(&c, &modes, x, tau);
         let mut jac = MeJacobian::default();
         for i in 0..2 {
-            let [_, dq, qm, dqm] = me(i);
-            let sep = modes[i].separate();
-            let stuck = modes[i] == JointMode::Stuck;
-            // der(q) = dq; der(qm) = dqm (separate) or dq.
-            if !stuck {
-                jac.dx[4 * i][dq] = 1.0;
+            let [q, dq, qr, dqr] = me(i);
+            // der(q) = dq; der(dq) = ddq.
+            if modes[i] != JointMode::Stuck {
+                jac.dx[q][dq] = 1.0;
             }
-            if sep {
-                jac.dx[qm][dqm] = 1.0;
-            } else if !stuck {
-                jac.dx[qm][dq] = 1.0;
-            }
-            // der(dq) = ddq; der(dqm) = ddqm (separate) or ddq.
-            let rows = [(dq, i), (dqm, if sep { 2 + i } else { i })];
-            for (row, r) in rows {
-                jac.dx[row] = to_me_columns(&modes, &acc[r]);
-                jac.dtau[row] = [acc[r][8], acc[r][9]];
+            jac.dx[dq] = to_me_columns(&modes, &acc[i]);
+            jac.dtau[dq] = [acc[i][8], acc[i][9]];
+            // der(qrel) = dqrel; der(dqrel) = ddqm - ddq (0 for a locked motor).
+            if modes[i].separate() {
+                jac.dx[qr][dqr] = 1.0;
+                let rel: [f64; 10] = std::array::from_fn(|k| acc[2 + i][k] - acc[i][k]);
+                jac.dx[dqr] = to_me_columns(&modes, &rel);
+                jac.dtau[dqr] = [rel[8], rel[9]];
             }
         }
         jac
@@ -415,20 +429,21 @@ impl Robot {
 }
 
 /// A row of partial derivatives over the internal state (`[q, dq, qm - q, dqm]`, then
-/// the torques) as one over the Model Exchange state: `qm - q` is `qm - q` of the ME
-/// values for a separate motor; slaved columns are 0.
+/// the torques) as one over the Model Exchange state: the internal offset is `qrel`, and
+/// a separate motor's velocity `dq + dqrel` moves with the link velocity too; slaved
+/// columns are 0.
 fn to_me_columns(modes: &[JointMode; 2], row: &[f64; 10]) -> [f64; ME_STATES] {
     let mut out = [0.0; ME_STATES];
     for i in 0..2 {
-        let [q, dq, qm, dqm] = me(i);
+        let [q, dq, qr, dqr] = me(i);
         out[q] = row[IQ + i];
+        let sep = modes[i].separate();
         if modes[i] != JointMode::Stuck {
-            out[dq] = row[IDQ + i];
+            out[dq] = row[IDQ + i] + if sep { row[IW + i] } else { 0.0 };
         }
-        if modes[i].separate() {
-            out[q] -= row[ID + i];
-            out[qm] = row[ID + i];
-            out[dqm] = row[IW + i];
+        if sep {
+            out[qr] = row[ID + i];
+            out[dqr] = row[IW + i];
         }
     }
     out
@@ -598,22 +613,18 @@ mod tests {
             let ds = r.me_derivatives(tau);
             let bits = |v: f64| v.to_bits();
             for i in 0..2 {
-                let [q, dq, qm, dqm] = me(i);
+                let [q, dq, qr, dqr] = me(i);
                 let ctx = format!("{:?} joint {i} at {:?}", r.hy.modes, r.hy.x);
                 assert_eq!(bits(ds[q]), bits(dx[IQ + i]), "{ctx}");
                 assert_eq!(bits(ds[dq]), bits(dx[IDQ + i]), "{ctx}");
                 let mode = r.hy.modes[i];
                 if mode.separate() {
-                    assert_eq!(bits(ds[dqm]), bits(dx[IW + i]), "{ctx}");
-                    assert_eq!(bits(ds[qm]), bits(r.hy.x[IW + i]), "{ctx}");
-                    let rate = dx[ID + i] + dx[IQ + i];
-                    assert!((ds[qm] - rate).abs() <= 1e-15 * (1.0 + rate.abs()), "{ctx}");
+                    // The integrator carries the offset itself, and the motor velocity.
+                    assert_eq!(bits(ds[qr]), bits(dx[ID + i]), "{ctx}");
+                    assert_eq!(bits(ds[dqr]), bits(dx[IW + i] - dx[IDQ + i]), "{ctx}");
                 } else {
-                    if mode.contact_side().is_some() {
-                        assert_eq!(bits(ds[dqm]), bits(dx[IW + i]), "{ctx}");
-                    }
-                    assert_eq!(bits(ds[dqm]), bits(ds[dq]), "{ctx}");
-                    assert_eq!(bits(ds[qm]), bits(ds[q]), "{ctx}");
+                    assert_eq!(dx[ID + i], 0.0, "{ctx}");
+                    assert_eq!((ds[qr], ds[dqr]), (0.0, 0.0), "{ctx}");
                 }
             }
             let mut g = [0.0; MAX_EVENTS];
@@ -696,7 +707,7 @@ mod tests {
             r.set_me_state(&moved).unwrap();
             let got = r.me_state();
             for i in 0..2 {
-                let [q, dq, qm, dqm] = me(i);
+                let [q, dq, qr, dqr] = me(i);
                 let mode = r.hy.modes[i];
                 if mode == JointMode::Stuck {
                     moved[dq] = 0.0;
@@ -704,14 +715,16 @@ mod tests {
                 assert_eq!(got[q], moved[q]);
                 assert_eq!(got[dq], moved[dq]);
                 if mode.separate() {
-                    assert!((got[qm] - moved[qm]).abs() < 1e-15 * (1.0 + moved[qm].abs()));
-                    assert_eq!(got[dqm], moved[dqm]);
+                    assert_eq!(got[qr], moved[qr]);
+                    // `dqm = dq + dqrel` is carried: one rounding of the sum.
+                    let round = 4.0 * f64::EPSILON * (moved[dq].abs() + moved[dqr].abs());
+                    assert!((got[dqr] - moved[dqr]).abs() <= round, "{mode:?}");
                 } else {
                     let off = mode
                         .contact_side()
                         .map_or(0.0, |s| s * 0.5 * r.params.joints[i].h);
-                    assert_eq!(got[qm], moved[q] + off, "{mode:?}");
-                    assert_eq!(got[dqm], moved[dq], "{mode:?}");
+                    assert_eq!(got[qr], off, "{mode:?}");
+                    assert_eq!(got[dqr], 0.0, "{mode:?}");
                 }
             }
         }

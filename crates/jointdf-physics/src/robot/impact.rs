@@ -11,8 +11,13 @@ use super::params::JointModel;
 use jointdf_util::{det2, solve2};
 
 /// Return time of a rebound below which a backlash impact sequence counts as
-/// accumulated and the joint switches to contact mode (s).
-pub const ACCUMULATION_TIME: f64 = 1e-6;
+/// accumulated and the joint switches to contact mode (s): a tenth of a 1 ms
+/// communication step. Its last rebounds' excursions (`a T^2 / 8`) are far above what a
+/// Model Exchange importer resolves of the relative motor angle, so an importer merges
+/// the sequence at the impact Co-Simulation merges it, with the same count (a
+/// return-time threshold near the resolution, 1e-6 s, left the count to the integrator's
+/// rounding: 71 against 83 impacts in fmpy's CVode at rtol 1e-10).
+pub const ACCUMULATION_TIME: f64 = 1e-4;
 
 /// Closing speed (rad/s) from which a side that closes counts as an impact in
 /// `impacts`. Slower closings are a resting contact touching again, not a velocity jump:

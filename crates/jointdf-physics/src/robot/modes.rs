@@ -199,13 +199,21 @@ impl Sys<'_> {
         };
         for i in 0..2 {
             let jc = &self.c.j[i];
+            // The holding and contact torques are differences of torques of order
+            // `|tau|`: near 0 they take the value 0 exactly over a stretch of time (one
+            // rounding unit over their rate), where an importer's root finder may stop.
+            // An indicator that stayed at 0 there after an event update that changed
+            // nothing would never cross again (CVode ignores a root at its start), so
+            // the indicators cross a rounding margin beyond 0, where the torque has the
+            // sign that ends the stick or the contact.
+            let margin = 16.0 * f64::EPSILON * (self.tau[i].abs() + d.hold[i].abs() + jc.fs);
             let (g0, g1) = match self.modes[i] {
                 JointMode::SlidingPos => (x[IDQ + i], 1.0),
                 JointMode::SlidingNeg => (-x[IDQ + i], 1.0),
-                JointMode::Stuck => (jc.fs - d.hold[i].abs(), 1.0),
+                JointMode::Stuck => (jc.fs - d.hold[i].abs() + margin, 1.0),
                 JointMode::Free => (jc.half_h - x[ID + i], jc.half_h + x[ID + i]),
-                JointMode::ContactPos => (d.hold[i], 1.0),
-                JointMode::ContactNeg => (-d.hold[i], 1.0),
+                JointMode::ContactPos => (d.hold[i] + margin, 1.0),
+                JointMode::ContactNeg => (-d.hold[i] + margin, 1.0),
                 JointMode::Rigid | JointMode::Flexible => (1.0, 1.0),
             };
             g[2 * i] = g0;
