@@ -5,12 +5,14 @@
 use jointdf_df::ControllerDf;
 use jointdf_df::CoupledPlant;
 use jointdf_df::plant::{link_inertia, motor_inertia};
-use jointdf_df::rattle::{RattleJoint, rattles};
+use jointdf_df::rattle::{RattleJoint, rattles_in_play, rattles_seen};
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::{JointModel, RobotParams};
 
 fn main() {
-    println!("case | link inertia | rattle orbits (a, peak, w, impacts/s, stable, max multiplier)");
+    println!(
+        "case | link inertia | rattle orbits (a, peak, w, impacts/s, verdict, max (transverse) multiplier +- error, the half map's multipliers)"
+    );
     for (joint, coupled) in [(1usize, false), (0, false), (1, true), (0, true)] {
         let eps_list: &[f64] = if coupled {
             &[0.8]
@@ -29,16 +31,13 @@ fn main() {
                 };
                 p.joints[joint].model = JointModel::Backlash;
                 p.joints[joint].eps = eps;
-                let mut j = RattleJoint {
+                let j = RattleJoint {
                     jm: motor_inertia(&p, joint),
                     jl: link_inertia(&p, joint),
                     h: p.joints[joint].h,
                     eps,
                 };
-                let find =
-                    |j: &RattleJoint| rattles(j, &vsc, (1e-2 * j.h, 5.0 * j.h), (1.0, 400.0));
-                let mut found = find(&j);
-                if coupled {
+                let (jl, found) = if coupled {
                     // The link inertia seen through the coupling at the orbit's frequency
                     // (the other joint rigid under the FOM-VSC), one fixed-point pass.
                     let cp = CoupledPlant::new(
@@ -48,21 +47,34 @@ fn main() {
                         ControllerDf::Vsc(VscParams::default()),
                     )
                     .expect("coupled plant");
-                    let w = found.first().map_or(60.0, |r| r.frequency);
-                    j.jl = cp.link_inertia_seen(w);
-                    found = find(&j);
-                }
+                    rattles_seen(&j, &vsc, &|w| cp.link_inertia_seen(w), 60.0)
+                } else {
+                    (j.jl, rattles_in_play(&j, &vsc))
+                };
                 let text: Vec<String> = found
                     .iter()
                     .map(|r| {
+                        let m: Vec<String> = r
+                            .multipliers
+                            .iter()
+                            .map(|z| {
+                                if z[1] == 0.0 {
+                                    format!("{:.6}", z[0])
+                                } else {
+                                    format!("{:.6}{:+.6}i", z[0], z[1])
+                                }
+                            })
+                            .collect();
                         format!(
-                            "{:.3e}, {:.3e}, {:.2}, {:.1}, {}, {:.3}",
+                            "{:.3e}, {:.3e}, {:.2}, {:.1}, {}, {:.6} +- {:.1e}, [{}]",
                             r.amplitude,
                             r.peak,
                             r.frequency,
                             r.impacts_per_second,
-                            r.stable,
-                            r.max_multiplier
+                            r.verdict.as_str(),
+                            r.max_multiplier,
+                            r.multiplier_error,
+                            m.join(", ")
                         )
                     })
                     .collect();
@@ -75,7 +87,7 @@ fn main() {
                         "som"
                     },
                     if coupled { "coupled" } else { "decoupled" },
-                    j.jl,
+                    jl,
                     if text.is_empty() {
                         "none".into()
                     } else {

@@ -36,6 +36,44 @@ pub struct RattleJoint {
     pub eps: f64,
 }
 
+/// How a rattle orbit's multipliers decide its stability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RattleVerdict {
+    /// Every multiplier below 1 by more than its error: asymptotically stable.
+    Stable,
+    /// A torque saturated over the whole half period: the mean position and the common
+    /// velocity of motor and link are neutral (two multipliers exactly 1, a Jordan pair:
+    /// a common velocity makes the mean drift linearly, nothing restores it); the
+    /// multiplier transverse to that family is below 1 by more than its error. The
+    /// orbit's shape (amplitude, frequency) attracts, its position does not.
+    StableButNeutralDrift,
+    /// A (transverse) multiplier above 1 by more than its error.
+    Unstable,
+    /// The largest (transverse) multiplier is within its error of 1.
+    Undecided,
+}
+
+impl RattleVerdict {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RattleVerdict::Stable => "stable",
+            RattleVerdict::StableButNeutralDrift => "stable_but_neutral_drift",
+            RattleVerdict::Unstable => "unstable",
+            RattleVerdict::Undecided => "undecided",
+        }
+    }
+
+    /// Whether the orbit's shape attracts: stable, or stable apart from the neutral
+    /// drift family.
+    pub fn attracting(self) -> bool {
+        matches!(
+            self,
+            RattleVerdict::Stable | RattleVerdict::StableButNeutralDrift
+        )
+    }
+}
+
 /// A periodic-impact orbit.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Rattle {
@@ -46,13 +84,29 @@ pub struct Rattle {
     pub frequency: f64,
     /// Two impacts a period.
     pub impacts_per_second: f64,
+    /// Asymptotically stable ([`RattleVerdict::Stable`]); `false` for an orbit stable
+    /// only apart from its neutral drift family (see `verdict`).
     pub stable: bool,
-    /// Spectral radius of the half-period map's Jacobian (< 1: stable), without the
-    /// neutral drift mode when `drift_neutral`.
+    pub verdict: RattleVerdict,
+    /// The largest modulus of the half-period map's multipliers (eigenvalues of the
+    /// Jacobian of `-P`; the full period's are their squares), without the two neutral
+    /// ones when `drift_neutral`: the transverse multiplier then.
     pub max_multiplier: f64,
-    /// The torque stays saturated over the half period: the mean position is neutral
-    /// (a multiplier exactly 1, a drift nothing restores).
+    /// The half-period map's three multipliers `[re, im]`, by decreasing modulus. When
+    /// `drift_neutral`, the two neutral ones are the exact `-1` of the structure (their
+    /// finite-difference eigenvalues are a Jordan pair, split by the square root of the
+    /// differences' error: `neutral_defect` says how far the Jacobian is from the
+    /// structure) and the third is `trace + 2`.
+    pub multipliers: [[f64; 2]; 3],
+    /// Error estimate of the multipliers: their change between central differences of
+    /// step 1e-5 and 1e-6 (relative to the state's scale).
+    pub multiplier_error: f64,
+    /// The torque stays saturated over the half period: the mean position and the common
+    /// velocity are neutral (a drift nothing restores).
     pub drift_neutral: bool,
+    /// When `drift_neutral`: the largest deviation of the Jacobian from the neutral
+    /// structure (`-e_q` and `-(0, 1, 1) - t e_q`, t the half period), relative; 0 else.
+    pub neutral_defect: f64,
     /// `(q0, v, v_m)` just after the impact on the `+h/2` wall.
     pub state: [f64; 3],
 }
@@ -60,15 +114,20 @@ pub struct Rattle {
 /// Motor position and velocity after `t` from `(qm, vm)` under `tau(s) = sat(u0 + u1 s)`.
 fn motor(j: &RattleJoint, tm: f64, u: (f64, f64), qm: f64, vm: f64, t: f64) -> (f64, f64) {
     let (u0, u1) = u;
-    let mut cuts = vec![0.0, t];
+    // The pieces' ends: 0, the (at most two) saturation crossings inside, t.
+    let mut cuts = [0.0, t, t, t];
+    let mut n = 1;
     if u1 != 0.0 {
         for lvl in [-tm, tm] {
             let s = (lvl - u0) / u1;
             if s > 0.0 && s < t {
-                cuts.push(s);
+                cuts[n] = s;
+                n += 1;
             }
         }
     }
+    cuts[n] = t;
+    let cuts = &mut cuts[..=n];
     cuts.sort_by(f64::total_cmp);
     let (mut q, mut v) = (qm, vm);
     for w in cuts.windows(2) {
@@ -85,6 +144,17 @@ fn motor(j: &RattleJoint, tm: f64, u: (f64, f64), qm: f64, vm: f64, t: f64) -> (
     (q, v)
 }
 
+/// The positive root `s` of `(a/2) s^2 + b s = d` (`a > 0`, `d >= 0`), in the form
+/// without cancellation.
+fn first_reach(a: f64, b: f64, d: f64) -> f64 {
+    let r = (b * b + 2.0 * a * d).sqrt();
+    if b > 0.0 {
+        2.0 * d / (b + r)
+    } else {
+        (r - b) / a
+    }
+}
+
 /// The half map `P`: `None` when the next impact is on the same wall, the sides do not
 /// separate (a contact phase), or no impact comes within `t_max`.
 fn half_map(j: &RattleJoint, c: &VscParams, x: [f64; 3], t_max: f64) -> Option<[f64; 3]> {
@@ -96,10 +166,18 @@ fn half_map(j: &RattleJoint, c: &VscParams, x: [f64; 3], t_max: f64) -> Option<[
     let u = (c.k * s0, c.k * s1);
     let qm0 = q0 + 0.5 * j.h;
     let gap = |t: f64| motor(j, c.tau_max, u, qm0, vm0, t).0 - (q0 + v * t);
-    let dt = (t_max / 4000.0).min(2e-4);
+    // Steps no longer than the gap needs to reach a wall at the largest relative
+    // acceleration `tau_max / J_M` (the link is free): no crossing is stepped over,
+    // and the crossing is then bisected.
+    let acc = c.tau_max / j.jm;
+    let floor = 1e-9 * t_max;
     let mut t = 0.0;
     while t < t_max {
-        let t1 = t + dt;
+        let (qm, vm) = motor(j, c.tau_max, u, qm0, vm0, t);
+        let (d, gd) = (qm - (q0 + v * t), vm - v);
+        let to_upper = first_reach(acc, gd, (0.5 * j.h - d).max(0.0));
+        let to_lower = first_reach(acc, -gd, (d + 0.5 * j.h).max(0.0));
+        let t1 = t + to_upper.min(to_lower).max(floor);
         let d1 = gap(t1);
         if d1 >= 0.5 * j.h {
             return None;
@@ -170,15 +248,16 @@ fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
     Some(x)
 }
 
-/// Jacobian of `f` at `x` by central differences, steps relative to `scale`.
+/// Jacobian of `f` at `x` by central differences, steps `rel * scale`.
 fn jacobian(
     f: &dyn Fn([f64; 3]) -> Option<[f64; 3]>,
     x: [f64; 3],
     scale: [f64; 3],
+    rel: f64,
 ) -> Option<[[f64; 3]; 3]> {
     let mut jac = [[0.0; 3]; 3];
     for k in 0..3 {
-        let hk = 1e-6 * scale[k];
+        let hk = rel * scale[k];
         let (mut xp, mut xm) = (x, x);
         xp[k] += hk;
         xm[k] -= hk;
@@ -190,31 +269,90 @@ fn jacobian(
     Some(jac)
 }
 
-/// Spectral radius of a 3x3 matrix by Gelfand's formula (normalized powers).
-fn spectral_radius(m: [[f64; 3]; 3]) -> f64 {
-    let mul = |a: [[f64; 3]; 3], b: [[f64; 3]; 3]| {
-        let mut c = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                c[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-            }
+/// The eigenvalues `[re, im]` of a real 3x3 matrix, by decreasing modulus: the real
+/// root of the characteristic cubic by bisection and Newton, the other two from the
+/// deflated quadratic.
+fn eigenvalues3(m: [[f64; 3]; 3]) -> [[f64; 2]; 3] {
+    let tr = m[0][0] + m[1][1] + m[2][2];
+    let minors = m[0][0] * m[1][1] - m[0][1] * m[1][0] + m[0][0] * m[2][2] - m[0][2] * m[2][0]
+        + m[1][1] * m[2][2]
+        - m[1][2] * m[2][1];
+    let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    // p(l) = l^3 - tr l^2 + minors l - det; every root within the bound b.
+    let p = |l: f64| ((l - tr) * l + minors) * l - det;
+    let b = 1.0 + tr.abs().max(minors.abs()).max(det.abs());
+    let (mut lo, mut hi) = (-b, b);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if p(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
         }
-        c
-    };
-    let norm = |a: &[[f64; 3]; 3]| a.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
-    let (mut p, mut log) = (m, 0.0);
-    let mut k = 1.0;
-    for _ in 0..8 {
-        p = mul(p, p);
-        k *= 2.0;
-        let n = norm(&p);
-        if !(n > 0.0 && n.is_finite()) {
-            return if n == 0.0 { 0.0 } else { f64::INFINITY };
-        }
-        log = 2.0 * log + n.ln();
-        p = p.map(|r| r.map(|v| v / n));
     }
-    (log / k).exp()
+    let mut r = 0.5 * (lo + hi);
+    for _ in 0..3 {
+        let dp = (3.0 * r - 2.0 * tr) * r + minors;
+        if dp != 0.0 {
+            r -= p(r) / dp;
+        }
+    }
+    // p(l) = (l - r)(l^2 + c1 l + c0).
+    let c1 = r - tr;
+    let c0 = if r.abs() > 1e-300 {
+        det / r
+    } else {
+        minors - r * c1
+    };
+    let disc = c1 * c1 - 4.0 * c0;
+    let mut out = if disc >= 0.0 {
+        let q = -0.5 * (c1 + disc.sqrt().copysign(c1));
+        let (l1, l2) = if q != 0.0 { (q, c0 / q) } else { (0.0, 0.0) };
+        [[r, 0.0], [l1, 0.0], [l2, 0.0]]
+    } else {
+        let (re, im) = (-0.5 * c1, 0.5 * (-disc).sqrt());
+        [[r, 0.0], [re, im], [re, -im]]
+    };
+    out.sort_by(|x, y| y[0].hypot(y[1]).total_cmp(&x[0].hypot(x[1])));
+    out
+}
+
+/// The multipliers of the half-period map at the orbit `x`: `(multipliers, error,
+/// transverse maximum modulus, neutral defect)`. `m_fine`, `m_coarse`: the Jacobians of
+/// `-P` by the two difference steps; `t_half`: the half period.
+fn multipliers(
+    m_fine: [[f64; 3]; 3],
+    m_coarse: [[f64; 3]; 3],
+    drift_neutral: bool,
+    t_half: f64,
+) -> ([[f64; 2]; 3], f64, f64, f64) {
+    let (ef, ec) = (eigenvalues3(m_fine), eigenvalues3(m_coarse));
+    if !drift_neutral {
+        let err = ef
+            .iter()
+            .zip(&ec)
+            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+            .fold(0.0, f64::max);
+        return (ef, err, ef[0][0].hypot(ef[0][1]), 0.0);
+    }
+    // The neutral family's invariant plane {e_q, w = (0, 1, 1)}: -P maps e_q to -e_q and
+    // w to -w - t e_q exactly, so the third eigenvalue is trace + 2.
+    let third = |m: &[[f64; 3]; 3]| m[0][0] + m[1][1] + m[2][2] + 2.0;
+    let (l3, err) = (third(&m_fine), (third(&m_fine) - third(&m_coarse)).abs());
+    let col = |m: &[[f64; 3]; 3], v: [f64; 3]| {
+        [0, 1, 2].map(|r| m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2])
+    };
+    let me = col(&m_fine, [1.0, 0.0, 0.0]);
+    let mw = col(&m_fine, [0.0, 1.0, 1.0]);
+    let defect = [me[0] + 1.0, me[1], me[2]]
+        .iter()
+        .chain(&[(mw[0] + t_half) / t_half, mw[1] + 1.0, mw[2] + 1.0])
+        .fold(0.0_f64, |a, v| a.max(v.abs()));
+    let mut all = [[-1.0, 0.0], [-1.0, 0.0], [l3, 0.0]];
+    all.sort_by(|x, y| y[0].abs().total_cmp(&x[0].abs()));
+    (all, err, l3.abs(), defect)
 }
 
 /// The symmetric one-impact-per-half-period orbits of `joint` under `vsc`, with link
@@ -269,40 +407,54 @@ fn newton(
             .hypot(r[1] / scale[1])
             .hypot(r[2] / scale[2]);
         if size < 1e-10 {
-            // -P's Jacobian: D(residual) - I.
-            let mut m = jacobian(f, x, scale)?;
-            for (i, row) in m.iter_mut().enumerate() {
-                row[i] -= 1.0;
-            }
+            // -P's Jacobian: I - D(residual), by two difference steps (their change is
+            // the error estimate).
+            let minus_p = |rel: f64| -> Option<[[f64; 3]; 3]> {
+                let mut m = jacobian(f, x, scale, rel)?.map(|r| r.map(|v| -v));
+                for (i, row) in m.iter_mut().enumerate() {
+                    row[i] += 1.0;
+                }
+                Some(m)
+            };
+            let (m_fine, m_coarse) = (minus_p(1e-6)?, minus_p(1e-5)?);
             // A torque saturated over the whole half period (no switch of the surface)
-            // leaves the flow invariant under a shift of both positions: -P's Jacobian
-            // has the exact eigenvalue -1 along e_q (a neutral drift of the mean, which
-            // nothing restores); the orbit's stability is that of the other two.
+            // leaves the flow invariant under a shift of both positions and under a
+            // common velocity of motor and link (the relative motion, the impact and
+            // the torque unchanged): -P has the exact eigenvalue -1 twice (a Jordan
+            // pair); the orbit's stability transverse to that family is the third.
             let drift_neutral = saturated_throughout(x);
-            let rho = if drift_neutral {
-                spectral_radius([
-                    [0.0, 0.0, 0.0],
-                    [0.0, m[1][1], m[1][2]],
-                    [0.0, m[2][1], m[2][2]],
-                ])
+            let (peak, v) = (-x[0], x[1]);
+            let t_half = 2.0 * peak / v;
+            let (mults, err, rho, defect) = multipliers(m_fine, m_coarse, drift_neutral, t_half);
+            let verdict = if rho < 1.0 - err {
+                if drift_neutral {
+                    RattleVerdict::StableButNeutralDrift
+                } else {
+                    RattleVerdict::Stable
+                }
+            } else if rho > 1.0 + err {
+                RattleVerdict::Unstable
             } else {
-                spectral_radius(m)
+                RattleVerdict::Undecided
             };
             // Triangle wave: the half period is the time the link takes from -A to +A.
-            let (peak, v) = (-x[0], x[1]);
             let frequency = std::f64::consts::PI * v / (2.0 * peak);
             return (peak > 0.0 && v > 0.0).then_some(Rattle {
                 amplitude: 8.0 * peak / (std::f64::consts::PI * std::f64::consts::PI),
                 peak,
                 frequency,
                 impacts_per_second: frequency / std::f64::consts::PI,
-                stable: rho < 1.0,
+                stable: verdict == RattleVerdict::Stable,
+                verdict,
                 max_multiplier: rho,
+                multipliers: mults,
+                multiplier_error: err,
                 drift_neutral,
+                neutral_defect: defect,
                 state: x,
             });
         }
-        let jac = jacobian(f, x, scale)?;
+        let jac = jacobian(f, x, scale, 1e-6)?;
         let dx = solve3(jac, r)?;
         let mut step = 1.0;
         loop {
@@ -327,6 +479,31 @@ fn newton(
         }
     }
     None
+}
+
+/// The search box of the study and of the example: link peaks from 0.01 h to 5 h,
+/// frequencies from 1 to 400 rad/s.
+pub fn rattles_in_play(joint: &RattleJoint, vsc: &VscParams) -> Vec<Rattle> {
+    rattles(joint, vsc, (1e-2 * joint.h, 5.0 * joint.h), (1.0, 400.0))
+}
+
+/// The orbits of a joint whose link inertia depends on the frequency (the coupled arm's
+/// link seen through the coupling, `seen(w)`): the orbits with `joint.jl`, then, one
+/// fixed-point pass, with the inertia seen at the first orbit's frequency (at
+/// `w_default` when there is none). Returns the inertia used and the orbits.
+pub fn rattles_seen(
+    joint: &RattleJoint,
+    vsc: &VscParams,
+    seen: &dyn Fn(f64) -> f64,
+    w_default: f64,
+) -> (f64, Vec<Rattle>) {
+    let first = rattles_in_play(joint, vsc);
+    let w = first.first().map_or(w_default, |r| r.frequency);
+    let j = RattleJoint {
+        jl: seen(w),
+        ..*joint
+    };
+    (j.jl, rattles_in_play(&j, vsc))
 }
 
 #[cfg(test)]
@@ -400,5 +577,137 @@ mod tests {
         let found = rattles(&j, &c, (1e-2 * j.h, 5.0 * j.h), (1.0, 400.0));
         assert!(!found.is_empty());
         assert!(found.iter().all(|r| r.drift_neutral));
+    }
+
+    fn som() -> VscParams {
+        VscParams {
+            order: SurfaceOrder::Second,
+            ..VscParams::default()
+        }
+    }
+
+    /// The saturated SOM rattle by hand: under a constant torque `T = tau_max` the gap
+    /// `u t + T t^2 / (2 J_M) = -h` closes in `t`, the impact reverses `u + T t / J_M`
+    /// by `eps`, and the symmetric orbit (`P = -P(0) - T t / 2` of the momentum, `u' =
+    /// -u`) has `t^2 = 2 h J_M (1 - eps) / (T (1 + eps))`, whatever the link inertia;
+    /// the impacts are where the centre of mass is at 0, so the link's peak is `h J_M /
+    /// (2 (J_M + J_L))`. Transverse to the neutral family (the relative velocity
+    /// `u`), `du'/du = -eps u / u_impact = -eps^2`: `-P`'s third multiplier is `eps^2`.
+    #[test]
+    fn saturated_som_rattle_matches_the_closed_form() {
+        for (jl, eps) in [(4.0, 0.8), (4.0, 0.5), (10.75, 0.95), (0.854, 0.8)] {
+            let j = RattleJoint {
+                jm: 5.0,
+                jl,
+                h: 0.018,
+                eps,
+            };
+            let c = som();
+            let found = rattles_in_play(&j, &c);
+            let r = found.first().expect("a SOM rattle");
+            let t = (2.0 * j.h * j.jm * (1.0 - eps) / (c.tau_max * (1.0 + eps))).sqrt();
+            let w = std::f64::consts::PI / t;
+            assert!(
+                (r.frequency / w - 1.0).abs() < 1e-6,
+                "{} vs {w}",
+                r.frequency
+            );
+            let peak = j.h * j.jm / (2.0 * (j.jm + j.jl));
+            assert!((r.peak / peak - 1.0).abs() < 1e-6, "{} vs {peak}", r.peak);
+            assert!(r.drift_neutral);
+            assert_eq!(r.verdict, RattleVerdict::StableButNeutralDrift);
+            assert!(!r.stable);
+            // The multiplier, its error estimate, and the neutral structure of the
+            // finite-difference Jacobian.
+            assert!(r.multiplier_error < 1e-5, "{}", r.multiplier_error);
+            assert!(
+                (r.max_multiplier - eps * eps).abs() < 1e-5,
+                "{} vs eps^2 {}",
+                r.max_multiplier,
+                eps * eps
+            );
+            assert!(r.neutral_defect < 1e-5, "{}", r.neutral_defect);
+        }
+    }
+
+    /// The common velocity of motor and link is neutral in a direct simulation (the
+    /// stepped joint, independent of the exact flow): a kick of the motor's velocity
+    /// leaves the link's mean velocity at the kick's share of the momentum, period after
+    /// period (the mean drifts, nothing restores it), while the cycle's shape returns.
+    #[test]
+    fn som_rattle_common_velocity_is_neutral_in_the_stepped_joint() {
+        let j = RattleJoint {
+            jm: 5.0,
+            jl: 4.0,
+            h: 0.018,
+            eps: 0.8,
+        };
+        let c = som();
+        let r = *rattles_in_play(&j, &c).first().expect("a SOM rattle");
+        let dv = 2e-3 * r.state[1];
+        let kicked = Rattle {
+            state: [r.state[0], r.state[1], r.state[2] + dv],
+            ..r
+        };
+        let period = 2.0 * std::f64::consts::PI / r.frequency;
+        // Over the k-th period, less the stepped orbit's own drift.
+        let mean_v = |k: f64| {
+            let drift = |r: &Rattle| {
+                step_for(&j, &c, r, k * period).0 - step_for(&j, &c, r, (k - 1.0) * period).0
+            };
+            (drift(&kicked) - drift(&r)) / period
+        };
+        let (v10, v20) = (mean_v(10.0), mean_v(20.0));
+        // The kick's momentum share, less what the decaying transient of the relative
+        // velocity moves (the flight times, so the torque's impulses, change with it).
+        let share = j.jm * dv / (j.jm + j.jl);
+        assert!(
+            v20 > 0.5 * share && v20 < 1.5 * share,
+            "mean link velocity {v20} vs the momentum share {share}"
+        );
+        assert!(
+            (v20 / v10 - 1.0).abs() < 0.02,
+            "{v10} then {v20}: not neutral"
+        );
+        // The FOM orbit is asymptotically stable: the same kick dies out.
+        let f = VscParams::default();
+        let rf = *rattles_in_play(&j, &f)
+            .iter()
+            .find(|r| r.stable)
+            .expect("a stable FOM rattle");
+        assert!(!rf.drift_neutral && rf.verdict == RattleVerdict::Stable);
+        let kicked = Rattle {
+            state: [rf.state[0], rf.state[1], rf.state[2] + 2e-3 * rf.state[1]],
+            ..rf
+        };
+        let pf = 2.0 * std::f64::consts::PI / rf.frequency;
+        let (q, _) = step_for(&j, &f, &kicked, 30.0 * pf);
+        let (q29, _) = step_for(&j, &f, &kicked, 29.0 * pf);
+        assert!(
+            ((q - q29) / pf).abs() < 0.05 * j.jm * 2e-3 * rf.state[1] / (j.jm + j.jl),
+            "FOM mean velocity {}",
+            (q - q29) / pf
+        );
+    }
+
+    /// The stepped joint (as [`step_period`]) from `r.state` over `t`: `(q, v)`.
+    fn step_for(j: &RattleJoint, c: &VscParams, r: &Rattle, t: f64) -> (f64, f64) {
+        let [q0, v0, vm0] = r.state;
+        let (mut q, mut v, mut qm, mut vm) = (q0, v0, q0 + 0.5 * j.h, vm0);
+        let dt = 1e-6;
+        for _ in 0..(t / dt).round() as usize {
+            let (s0, _) = surface(c, [q, v, vm]);
+            let tau = (c.k * s0).clamp(-c.tau_max, c.tau_max);
+            vm += tau / j.jm * dt;
+            qm += vm * dt;
+            q += v * dt;
+            let d = qm - q;
+            if d.abs() >= 0.5 * j.h && (vm - v) * d > 0.0 {
+                let (p, rel) = (j.jm * vm + j.jl * v, vm - v);
+                vm = (p - j.jl * j.eps * rel) / (j.jm + j.jl);
+                v = vm + j.eps * rel;
+            }
+        }
+        (q, v)
     }
 }
