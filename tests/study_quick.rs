@@ -143,8 +143,95 @@ fn quick_study_reproduces_what_the_physics_guarantees() {
     assert!(ag["amplitude_error"].as_f64().unwrap().abs() < 0.3, "{ag}");
     assert!(report.contains("overlay-j2-flexible-som-vsc-coupled.svg"));
     for c in cases.iter().filter(|c| c["decoupled"] == true) {
-        assert!(c["prediction_coupled"].is_null() && c["judged_on"] == "decoupled");
+        // judged on the decoupled DF, or on the rattle orbit (below)
+        assert!(c["prediction_coupled"].is_null());
+        assert!(c["judged_on"] == "decoupled" || c["judged_on"] == "rattle");
     }
+    // The rattle stage: every backlash case under a VSC with 0 < eps < 1 has its
+    // periodic-impact orbits; the others say why not. Where the DF has no stable cycle
+    // inside the play the case is judged on the rattle orbit, and the co-simulated FMU
+    // loop (an independent implementation of the physics, with its 1 ms hold) settles on
+    // it: the FOM one asymptotically stable, the SOM one stable apart from its neutral
+    // drift family (a torque saturated over every half period).
+    for c in cases {
+        let id = c["id"].as_str().unwrap();
+        assert!(
+            c["judged_on_reason"]
+                .as_str()
+                .is_some_and(|r| !r.is_empty()),
+            "{id}: no judged_on_reason"
+        );
+        let eps = c["parameters"]
+            .as_object()
+            .unwrap()
+            .iter()
+            .find(|(k, _)| k.starts_with("eps"))
+            .and_then(|(_, v)| v.as_f64());
+        let rattle_applies = c["plant"] == "backlash"
+            && c["controller"].as_str().unwrap().ends_with("VSC")
+            && eps.is_some_and(|e| e > 0.0 && e < 1.0);
+        let pr = &c["prediction_rattle"];
+        if !rattle_applies {
+            assert!(pr.is_null(), "{id}: a rattle prediction");
+            assert!(c["prediction_rattle_note"].is_string(), "{id}: no reason");
+            assert_ne!(c["judged_on"], "rattle", "{id}");
+            continue;
+        }
+        assert_eq!(pr["model"]["model"], "periodic_impact", "{id}");
+        for o in pr["cycles"].as_array().unwrap() {
+            for key in [
+                "amplitude",
+                "frequency",
+                "stable",
+                "verdict",
+                "max_multiplier",
+                "multiplier_error",
+                "drift_neutral",
+            ] {
+                assert!(!o[key].is_null(), "{id}: rattle orbit without {key}");
+            }
+        }
+        let df_inside_play = c["prediction"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p["stable"] == true && p["amplitude"].as_f64().unwrap() < 0.009);
+        if !df_inside_play && !pr["cycles"].as_array().unwrap().is_empty() {
+            assert_eq!(c["judged_on"], "rattle", "{id}");
+        }
+    }
+    for (id, verdict) in [
+        ("j2-backlash-eps0.8-fom-vsc-decoupled", "stable"),
+        (
+            "j2-backlash-eps0.8-som-vsc-decoupled",
+            "stable_but_neutral_drift",
+        ),
+    ] {
+        let c = cases
+            .iter()
+            .find(|c| c["id"] == id)
+            .unwrap_or_else(|| panic!("{id}"));
+        assert_eq!(c["simulation"]["class"], "limit_cycle", "{id}");
+        assert_eq!(c["judged_on"], "rattle", "{id}");
+        let ag = &c["agreement_rattle"];
+        let i = ag["matched"].as_u64().expect("a matched rattle orbit") as usize;
+        let o = &c["prediction_rattle"]["cycles"][i];
+        assert_eq!(o["verdict"], verdict, "{id}");
+        assert_eq!(o["stable"], verdict == "stable", "{id}");
+        assert_eq!(o["drift_neutral"], verdict != "stable", "{id}");
+        // Within a few percent: the hold (absent from the model) lowers the frequency.
+        assert!(
+            ag["frequency_error"].as_f64().unwrap().abs() < 0.03,
+            "{id}: {ag}"
+        );
+        assert!(
+            ag["amplitude_error"].as_f64().unwrap().abs() < 0.03,
+            "{id}: {ag}"
+        );
+        assert!(report.contains(&format!("`{id}` | ")));
+    }
+    assert!(report.contains("## Which prediction each case is judged on"));
+    assert!(report.contains("| rattle orbit (a, w, verdict"));
     // The sampled loop's cycle (a long run of the pure-Rust step map) is the cycle the
     // FMU co-simulation settles on (a second implementation of the same sampled loop);
     // the continuous-time orbit of the flexible SOM-VSC loop is faster (the hold's lag).

@@ -5,7 +5,7 @@
 //! figures.
 //!
 //! A pipeline, one stage a module: [`cases`] (the cases, as data) → [`predictions`]
-//! (the DF) → [`cosim`] (the co-simulations, classified) → [`orbits`] (the exact
+//! (the DF, and the rattle orbits of the backlash joints inside the play) → [`cosim`] (the co-simulations, classified) → [`orbits`] (the exact
 //! periodic orbits) → [`judge`] (prediction against simulation) and [`claims`] (the
 //! paper's claims, pure functions) → `results.json`; [`figures`] and [`report`] read the
 //! results only.
@@ -101,10 +101,20 @@ pub struct CaseResult {
     /// its agreement with the co-simulation.
     pub prediction_coupled: Option<predictions::CoupledPrediction>,
     pub agreement_coupled: Option<Agreement>,
-    /// Which prediction the claims and the headline agreement use: "coupled" for a
-    /// coupled case (the physics of the arm and the co-simulation's sampling, the loop
-    /// that is judged), "decoupled" otherwise (see [`CaseResult::judged`]).
+    /// A backlash case's periodic-impact (rattle) orbits (0 < eps < 1, a VSC), or in
+    /// `prediction_rattle_note` why the model does not apply; their agreement with the
+    /// co-simulation.
+    pub prediction_rattle: Option<predictions::RattlePrediction>,
+    pub prediction_rattle_note: Option<String>,
+    pub agreement_rattle: Option<Agreement>,
+    /// Which prediction the case is judged on (the headline agreement, the case table,
+    /// the matched-cycle figures; see [`CaseResult::judged`]): "rattle" for a backlash
+    /// case whose DF has no stable cycle inside the play and that has a rattle orbit,
+    /// else "coupled" for a coupled case (the physics of the arm and the co-simulation's
+    /// sampling, the loop that is judged), "decoupled" otherwise; why, in
+    /// `judged_on_reason`. The DF claims use the DF's (see [`CaseResult::judged_df`]).
     pub judged_on: &'static str,
+    pub judged_on_reason: String,
     pub seconds: f64,
 }
 
@@ -114,14 +124,49 @@ impl CaseResult {
         self.groups.contains(&group)
     }
 
-    /// The prediction the claims and the headline agreement use, and its agreement: the
-    /// coupled one for a coupled case that has it, else the decoupled (the paper's).
-    pub fn judged(&self) -> (&[Prediction], &Agreement) {
+    /// The DF prediction the paper's claims use, and its agreement: the coupled one for a
+    /// coupled case that has it, else the decoupled (the paper's).
+    pub fn judged_df(&self) -> (&[Prediction], &Agreement) {
         match (&self.prediction_coupled, &self.agreement_coupled) {
             (Some(p), Some(a)) => (&p.cycles, a),
             _ => (&self.prediction, &self.agreement),
         }
     }
+
+    /// The prediction the case is judged on (`judged_on`): the rattle orbits, or the DF's
+    /// ([`CaseResult::judged_df`]).
+    pub fn judged(&self) -> Judged<'_> {
+        if self.judged_on == "rattle"
+            && let (Some(r), Some(a)) = (&self.prediction_rattle, &self.agreement_rattle)
+        {
+            return Judged {
+                on: "rattle",
+                cycles: r
+                    .cycles
+                    .iter()
+                    .map(|c| (c.amplitude, c.frequency, c.verdict.attracting()))
+                    .collect(),
+                agreement: a,
+            };
+        }
+        let (p, a) = self.judged_df();
+        Judged {
+            on: self.judged_on,
+            cycles: p
+                .iter()
+                .map(|c| (c.amplitude, c.frequency, c.stable))
+                .collect(),
+            agreement: a,
+        }
+    }
+}
+
+/// The prediction a case is judged on: its cycles `(amplitude, frequency, attracting)`
+/// and their agreement with the co-simulation.
+pub struct Judged<'a> {
+    pub on: &'static str,
+    pub cycles: Vec<(f64, f64, bool)>,
+    pub agreement: &'a Agreement,
 }
 
 /// Results of the whole study.
@@ -166,6 +211,24 @@ fn run_case(
         .as_ref()
         .map(|p| judge::compare_coupled(&p.cycles, &simulation));
     let orbits = orbits::for_case(case, &simulation);
+    let (prediction_rattle, prediction_rattle_note) = match predictions::predict_rattle_case(case) {
+        Ok(r) => (Some(r), None),
+        Err(e) => (None, Some(e)),
+    };
+    let agreement_rattle = prediction_rattle
+        .as_ref()
+        .map(|r| judge::compare_rattle(&r.cycles, &simulation, !case.decoupled));
+    let (df, df_kind) = match &prediction_coupled {
+        Some(p) => (&p.cycles[..], "coupled"),
+        None => (&prediction[..], "decoupled"),
+    };
+    let (judged_on, judged_on_reason) = judge::judged_on(
+        case,
+        df,
+        df_kind,
+        prediction_rattle.as_ref(),
+        prediction_rattle_note.as_deref(),
+    );
     Ok(CaseResult {
         id: case.id.clone(),
         groups: case.groups.clone(),
@@ -185,11 +248,11 @@ fn run_case(
         exact_orbit_note: orbits.continuous_note,
         sampled_orbit_note: orbits.sampled_note,
         agreement,
-        judged_on: if agreement_coupled.is_some() {
-            "coupled"
-        } else {
-            "decoupled"
-        },
+        judged_on,
+        judged_on_reason,
+        prediction_rattle,
+        prediction_rattle_note,
+        agreement_rattle,
         prediction_coupled,
         agreement_coupled,
         seconds: t0.elapsed().as_secs_f64(),

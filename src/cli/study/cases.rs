@@ -91,6 +91,12 @@ impl Controller {
             omega_n: d.omega_n,
         }
     }
+    /// The torque limit.
+    pub fn tau_max(&self) -> f64 {
+        match *self {
+            Controller::Vsc { tau_max, .. } | Controller::Pid { tau_max, .. } => tau_max,
+        }
+    }
     pub fn label(&self) -> String {
         match self {
             Controller::Vsc { order: 1, .. } => "FOM-VSC".into(),

@@ -5,7 +5,7 @@ use jointdf::classify::{self, Class};
 use jointdf::harness::{self, Fmus, RunOptions};
 use serde::Serialize;
 
-use super::cases::Case;
+use super::cases::{Case, Plant};
 
 /// The simulated behaviour of the joint under test, from the whole state of both joints
 /// ([`classify::classify_run`]).
@@ -34,6 +34,15 @@ pub struct Simulation {
     pub evidence: classify::Evidence,
     /// Backlash impacts of the joint under test over the run.
     pub impacts: i32,
+    /// Over the classifier's window (the run's last half): the fraction of the
+    /// communication points where the torque of the joint under test is below its
+    /// controller's `tau_max` (an unsaturated instant: where a VSC's surface feeds the
+    /// position back).
+    pub torque_unsaturated_fraction: f64,
+    /// A backlash joint's link acceleration along its motor's torque (the mean of
+    /// `ddq sign(tau)` over the window, at the communication points: between impacts)
+    /// [rad/s^2]: 0 for a free link; null for the other joints.
+    pub link_acceleration_along_torque: Option<f64>,
     /// `(e, e')` at every communication point, for the phase-plane figures.
     #[serde(skip)]
     pub phase: Vec<(f64, f64)>,
@@ -55,7 +64,24 @@ pub(super) fn simulate(fmus: &Fmus, case: &Case) -> Result<Simulation, String> {
     let run =
         harness::run_with(fmus, &scenario, &RunOptions::default()).map_err(|e| e.to_string())?;
     let s = &run.joints[case.joint - 1];
-    let v = classify::classify_run(&run, case.joint, &classify::StateSettings::default());
+    let settings = classify::StateSettings::default();
+    let v = classify::classify_run(&run, case.joint, &settings);
+    let from = ((1.0 - settings.window) * s.tau.len() as f64) as usize;
+    let window = from..s.tau.len();
+    let n = window.len().max(1) as f64;
+    let tau_max = case.controller.tau_max();
+    let torque_unsaturated_fraction = s.tau[window.clone()]
+        .iter()
+        .filter(|t| t.abs() < tau_max * (1.0 - 1e-9))
+        .count() as f64
+        / n;
+    let link_acceleration_along_torque = matches!(case.plant, Plant::Backlash { .. }).then(|| {
+        window
+            .clone()
+            .map(|k| s.ddq[k] * s.tau[k].signum())
+            .sum::<f64>()
+            / n
+    });
     Ok(Simulation {
         class: v.class.interface(),
         regime: v.class,
@@ -68,6 +94,8 @@ pub(super) fn simulate(fmus: &Fmus, case: &Case) -> Result<Simulation, String> {
         reason: v.reason,
         evidence: v.evidence,
         impacts: s.impacts.last().copied().unwrap_or(0),
+        torque_unsaturated_fraction,
+        link_acceleration_along_torque,
         phase: s.e.iter().zip(&s.de).map(|(&e, &de)| (e, de)).collect(),
         last_state: last(s),
         last_arm: [last(&run.joints[0]), last(&run.joints[1])],

@@ -6,7 +6,7 @@ use std::path::Path;
 use jointdf::charts::{self, ComplexCurve, Family};
 use jointdf::classify::{self, Class};
 use jointdf::harness::{self, Fmus, RunOptions};
-use jointdf_df::{PlantDf, Prediction, controller_map, logspace, plant_map, plant_map_torque};
+use jointdf_df::{PlantDf, controller_map, logspace, plant_map, plant_map_torque};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -328,36 +328,39 @@ pub fn write_all(dir: &Path, results: &Results, quick: bool) -> Result<Figures, 
         )?;
     }
     coupled_overlays(&mut out, results)?;
-    // Predicted against simulated amplitude and frequency.
+    // Predicted against simulated amplitude and frequency, each cycle against the
+    // prediction its case is judged on (a DF or a rattle orbit).
     let matched: Vec<_> = results
         .cases
         .iter()
         .filter_map(|c| {
-            let (p, a) = c.judged();
-            a.matched.map(|i| (c, &p[i]))
+            let j = c.judged();
+            j.agreement.matched.map(|i| (c, j.on, j.cycles[i]))
         })
         .collect();
+    type Get = fn(&CaseResult, (f64, f64, bool)) -> (f64, f64);
+    let by_frequency: Get = |c, p| (p.1, c.simulation.frequency);
+    let by_amplitude: Get = |c, p| (p.0, c.simulation.amplitude);
     for (quantity, unit, get) in [
-        (
-            "frequency",
-            "[rad/s]",
-            (|c: &CaseResult, p: &Prediction| (p.frequency, c.simulation.frequency))
-                as fn(&CaseResult, &Prediction) -> (f64, f64),
-        ),
-        ("amplitude", "[rad]", |c: &CaseResult, p: &Prediction| {
-            (p.amplitude, c.simulation.amplitude)
-        }),
+        ("frequency", "[rad/s]", by_frequency),
+        ("amplitude", "[rad]", by_amplitude),
     ] {
         let mut groups: Vec<charts::ScatterGroup> = Vec::new();
-        for plant in ["rigid", "friction", "backlash", "flexible"] {
+        for (plant, rattle, label) in [
+            ("rigid", false, "rigid"),
+            ("friction", false, "friction"),
+            ("backlash", false, "backlash (DF)"),
+            ("backlash", true, "backlash (rattle orbit)"),
+            ("flexible", false, "flexible"),
+        ] {
             let points: Vec<(f64, f64)> = matched
                 .iter()
-                .filter(|(c, _)| c.plant.name() == plant)
-                .map(|(c, p)| get(c, p))
+                .filter(|(c, on, _)| c.plant.name() == plant && (*on == "rattle") == rattle)
+                .map(|(c, _, p)| get(c, *p))
                 .collect();
             if !points.is_empty() {
                 groups.push(charts::ScatterGroup {
-                    label: plant.into(),
+                    label: label.into(),
                     points,
                 });
             }

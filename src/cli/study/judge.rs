@@ -1,11 +1,13 @@
-//! The study's judgement stage: a case's prediction against its co-simulation (classes,
-//! the matched cycle's frequency and amplitude errors, and why the DF misses where it
-//! does).
+//! The study's judgement stage: a case's predictions against its co-simulation (classes,
+//! the matched cycle's frequency and amplitude errors, and why the prediction misses
+//! where it does), and which prediction a case is judged on.
 
 use jointdf::classify::Class;
 use jointdf_df::Prediction;
+use jointdf_df::rattle::Rattle;
 
-use super::{Agreement, Case, Simulation};
+use super::predictions::RattlePrediction;
+use super::{Agreement, Case, Plant, Simulation};
 
 /// The decoupled prediction of a case against its co-simulation.
 pub(super) fn compare(case: &Case, prediction: &[Prediction], sim: &Simulation) -> Agreement {
@@ -17,67 +19,166 @@ pub(super) fn compare_coupled(prediction: &[Prediction], sim: &Simulation) -> Ag
     agreement(prediction, sim, false)
 }
 
-/// `inertia_mismatch`: the prediction's plant uses the decoupled diagonal inertia on a
-/// coupled arm (a cause to name when the frequency misses).
-fn agreement(prediction: &[Prediction], sim: &Simulation, inertia_mismatch: bool) -> Agreement {
-    let stable: Vec<(usize, &Prediction)> = prediction
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| p.stable)
-        .collect();
-    let predicted_class = if stable.is_empty() {
+/// A predicted cycle as the judgement sees it: amplitude, frequency, and whether it
+/// attracts (a stable DF cycle; a stable rattle, or one stable apart from its neutral
+/// drift family).
+type Cycle = (f64, f64, bool);
+
+/// The classes, and the attracting cycle nearest in frequency (on a log scale) to a
+/// simulated limit cycle with its relative errors; the index of that cycle.
+fn agreement_core(cycles: &[Cycle], sim: &Simulation) -> (Agreement, Option<usize>) {
+    let attracting: Vec<(usize, &Cycle)> = cycles.iter().enumerate().filter(|c| c.1.2).collect();
+    let predicted_class = if attracting.is_empty() {
         "converged"
     } else {
         "limit_cycle"
     };
-    let class_agrees = predicted_class == sim.class.as_str();
     let mut a = Agreement {
         predicted_class,
-        class_agrees,
+        class_agrees: predicted_class == sim.class.as_str(),
         frequency_error: None,
         amplitude_error: None,
         matched: None,
         note: None,
     };
     if sim.class == Class::LimitCycle
-        && let Some((i, p)) = stable.iter().min_by(|x, y| {
-            let d = |p: &Prediction| (p.frequency / sim.frequency).ln().abs();
+        && let Some((i, p)) = attracting.iter().min_by(|x, y| {
+            let d = |p: &Cycle| (p.1 / sim.frequency).ln().abs();
             d(x.1).total_cmp(&d(y.1))
         })
     {
-        let fe = (sim.frequency - p.frequency) / p.frequency;
-        let ae = (sim.amplitude - p.amplitude) / p.amplitude;
-        a.frequency_error = Some(fe);
-        a.amplitude_error = Some(ae);
+        a.frequency_error = Some((sim.frequency - p.1) / p.1);
+        a.amplitude_error = Some((sim.amplitude - p.0) / p.0);
         a.matched = Some(*i);
-        if fe.abs() > 0.1 {
-            let mut why = Vec::new();
-            if inertia_mismatch {
-                why.push("coupled arm: the DF uses the decoupled diagonal inertia".to_owned());
-            }
-            if p.distortion > 0.1 {
-                why.push(format!(
-                    "harmonic distortion {:.0} % (the DF keeps the fundamental only)",
-                    100.0 * p.distortion
-                ));
-            }
-            if !p.plant_periodic {
-                why.push(
-                    "the forced backlash response is not periodic: its DF is a long-window average"
-                        .into(),
-                );
-            }
-            if sim.period_spread > 0.01 {
-                why.push(format!(
-                    "the simulated oscillation is not strictly periodic (period spread {:.1} %)",
-                    100.0 * sim.period_spread
-                ));
-            }
-            if why.is_empty() {
-                why.push("no single cause found: the quasi-linear approximation of this loop is poor here".into());
-            }
-            a.note = Some(why.join("; "));
+    }
+    let m = a.matched;
+    (a, m)
+}
+
+/// `inertia_mismatch`: the prediction's plant uses the decoupled diagonal inertia on a
+/// coupled arm (a cause to name when the frequency misses).
+fn agreement(prediction: &[Prediction], sim: &Simulation, inertia_mismatch: bool) -> Agreement {
+    let cycles: Vec<Cycle> = prediction
+        .iter()
+        .map(|p| (p.amplitude, p.frequency, p.stable))
+        .collect();
+    let (mut a, matched) = agreement_core(&cycles, sim);
+    if let (Some(i), Some(fe)) = (matched, a.frequency_error)
+        && fe.abs() > 0.1
+    {
+        let p = &prediction[i];
+        let mut why = Vec::new();
+        if inertia_mismatch {
+            why.push("coupled arm: the DF uses the decoupled diagonal inertia".to_owned());
         }
+        if p.distortion > 0.1 {
+            why.push(format!(
+                "harmonic distortion {:.0} % (the DF keeps the fundamental only)",
+                100.0 * p.distortion
+            ));
+        }
+        if !p.plant_periodic {
+            why.push(
+                "the forced backlash response is not periodic: its DF is a long-window average"
+                    .into(),
+            );
+        }
+        if sim.period_spread > 0.01 {
+            why.push(format!(
+                "the simulated oscillation is not strictly periodic (period spread {:.1} %)",
+                100.0 * sim.period_spread
+            ));
+        }
+        if why.is_empty() {
+            why.push(
+                "no single cause found: the quasi-linear approximation of this loop is poor here"
+                    .into(),
+            );
+        }
+        a.note = Some(why.join("; "));
     }
     a
+}
+
+/// A backlash case's rattle orbits against its co-simulation: an orbit attracts when it
+/// is stable or stable apart from its neutral drift family (its amplitude and frequency
+/// attract; `verdict` of the matched orbit says which).
+pub(super) fn compare_rattle(cycles: &[Rattle], sim: &Simulation, coupled: bool) -> Agreement {
+    let c: Vec<Cycle> = cycles
+        .iter()
+        .map(|r| (r.amplitude, r.frequency, r.verdict.attracting()))
+        .collect();
+    let (mut a, _) = agreement_core(&c, sim);
+    if a.frequency_error.is_some_and(|fe| fe.abs() > 0.1) {
+        a.note = Some(if coupled {
+            "the free-link model stands for the arm by the link inertia seen at the orbit's frequency: \
+             the other joint's motion between impacts and the 1 ms hold of the torque are not modelled"
+                .into()
+        } else {
+            "the 1 ms hold of the torque is not modelled".into()
+        });
+    }
+    a
+}
+
+/// Which prediction a case is judged on, and why: the rattle orbit when the case has one
+/// and the DF (`df`, the one that applies: `df_kind` "coupled" or "decoupled") has no
+/// stable cycle inside the play (amplitude below h/2: the DF's cycles inside the play are
+/// judged as the DF's); the DF else.
+pub(super) fn judged_on(
+    case: &Case,
+    df: &[Prediction],
+    df_kind: &'static str,
+    rattle: Option<&RattlePrediction>,
+    rattle_note: Option<&str>,
+) -> (&'static str, String) {
+    let df_why = if df_kind == "coupled" {
+        "the coupled DF: the physics of the co-simulated arm, its 1 ms hold of the torques included"
+    } else {
+        "the decoupled DF (the paper's method)"
+    };
+    if !matches!(case.plant, Plant::Backlash { .. }) {
+        return (df_kind, format!("{df_why}; not a backlash joint"));
+    }
+    let Some(r) = rattle else {
+        return (
+            df_kind,
+            format!(
+                "{df_why}; no rattle model ({})",
+                rattle_note.unwrap_or("not computed")
+            ),
+        );
+    };
+    let half = 0.5 * r.model.play;
+    if let Some(p) = df.iter().find(|p| p.stable && p.amplitude < half) {
+        return (
+            df_kind,
+            format!(
+                "{df_why}: it has a stable cycle inside the play (a = {:.3e} < h/2 = {:.3e} rad)",
+                p.amplitude, half
+            ),
+        );
+    }
+    if r.cycles.is_empty() {
+        return (
+            df_kind,
+            format!(
+                "{df_why}; the rattle model finds no symmetric one-impact-per-half-period orbit"
+            ),
+        );
+    }
+    (
+        "rattle",
+        format!(
+            "the rattle orbit: the DF has no stable cycle inside the play (h/2 = {half:.3e} rad), where \
+             under a sinusoidal torque the link rests or moves by at least 0.3 h; the periodic-impact \
+             orbit is the cycle inside the play (link inertia {:.3} kg m^2, {})",
+            r.model.link_inertia,
+            if r.model.link_inertia_from == "decoupled" {
+                "the decoupled link"
+            } else {
+                "seen through the coupling"
+            }
+        ),
+    )
 }

@@ -1,13 +1,16 @@
 //! Stage 2 of the study: the DF predictions of each case's decoupled joint, and of a
-//! coupled case's joint on the coupled arm (issue 17).
+//! coupled case's joint on the coupled arm (issue 17); the periodic-impact (rattle)
+//! orbits of a backlash joint under a VSC inside the play, which no DF represents.
 
+use jointdf_df::plant::{link_inertia, motor_inertia};
+use jointdf_df::rattle::{Rattle, RattleJoint, rattles_in_play, rattles_seen};
 use jointdf_df::{
     Bounds, Complex, ControllerDf, CoupledPlant, PlantDf, Prediction, SolveOptions, logspace,
     predict_coupled_with,
 };
 use serde::Serialize;
 
-use super::cases::Case;
+use super::cases::{Case, Plant};
 
 /// The search box of the DF predictions for a plant (the study's and `jointdf sweep`'s).
 pub(crate) fn bounds_for(plant: &PlantDf) -> Bounds {
@@ -184,5 +187,82 @@ pub(super) fn predict_coupled_case(case: &Case) -> Option<CoupledPrediction> {
         cycles,
         error,
         curves,
+    })
+}
+
+/// The periodic-impact model of a backlash rattle, as results.json records it.
+#[derive(Clone, Debug, Serialize)]
+pub struct RattleModel {
+    /// Always "periodic_impact": the link free between impacts, the VSC's torque exact
+    /// along the free flight, the symmetric orbit with one impact a half period
+    /// (jointdf-df's `rattle` module); no hold of the torque, no other joint.
+    pub model: &'static str,
+    /// Motor and gear inertia J_M [kg m^2].
+    pub motor_inertia: f64,
+    /// The link inertia [kg m^2]: the decoupled link's, or on the coupled arm the one the
+    /// link sees through the coupling at the orbit's frequency (the other joint under
+    /// its controller, linear).
+    pub link_inertia: f64,
+    /// "decoupled" or "seen_through_coupling".
+    pub link_inertia_from: &'static str,
+    /// The total play h [rad] and the restitution.
+    pub play: f64,
+    pub eps: f64,
+}
+
+/// A backlash case's rattle orbits (next to the DF predictions).
+#[derive(Clone, Debug, Serialize)]
+pub struct RattlePrediction {
+    pub model: RattleModel,
+    /// Every orbit found (jointdf-df's `Rattle`: `amplitude` of the fundamental,
+    /// `frequency`, `stable` (asymptotically), `verdict`, `max_multiplier`,
+    /// `multipliers`, `multiplier_error`, `drift_neutral`, ...).
+    pub cycles: Vec<Rattle>,
+}
+
+/// The rattle orbits of a backlash case with 0 < eps < 1 under a VSC, or why the model
+/// does not apply.
+pub(super) fn predict_rattle_case(case: &Case) -> Result<RattlePrediction, String> {
+    let Plant::Backlash { eps } = case.plant else {
+        return Err("not a backlash joint".into());
+    };
+    if eps <= 0.0 {
+        return Err(
+            "eps = 0: every impact ends in contact, a phase the periodic-impact model does not have"
+                .into(),
+        );
+    }
+    if eps >= 1.0 {
+        return Err("eps = 1: elastic impacts, the model is for 0 < eps < 1".into());
+    }
+    let ControllerDf::Vsc(vsc) = case.controller.df()? else {
+        return Err("a PID: the model is for a VSC (its torque along a free flight)".into());
+    };
+    let p = case.robot_params()?;
+    let k = case.joint - 1;
+    let joint = RattleJoint {
+        jm: motor_inertia(&p, k),
+        jl: link_inertia(&p, k),
+        h: p.joints[k].h,
+        eps,
+    };
+    let (jl, from, cycles) = if case.decoupled {
+        (joint.jl, "decoupled", rattles_in_play(&joint, &vsc))
+    } else {
+        let plant = CoupledPlant::new(&p, k, [0.0, 0.0], case.other_controller().df()?)
+            .map_err(|e| e.to_string())?;
+        let (jl, cycles) = rattles_seen(&joint, &vsc, &|w| plant.link_inertia_seen(w), 60.0);
+        (jl, "seen_through_coupling", cycles)
+    };
+    Ok(RattlePrediction {
+        model: RattleModel {
+            model: "periodic_impact",
+            motor_inertia: joint.jm,
+            link_inertia: jl,
+            link_inertia_from: from,
+            play: joint.h,
+            eps,
+        },
+        cycles,
     })
 }

@@ -21,9 +21,10 @@ pub struct Claim {
     pub cases: Vec<String>,
 }
 
-/// Whether the judged prediction (`CaseResult::judged`) has a stable limit cycle.
+/// Whether the DF prediction the claims use (`CaseResult::judged_df`) has a stable limit
+/// cycle.
 fn stable_lc(c: &CaseResult) -> bool {
-    c.judged().0.iter().any(|p| p.stable)
+    c.judged_df().0.iter().any(|p| p.stable)
 }
 
 fn sim(c: &CaseResult) -> Class {
@@ -91,7 +92,7 @@ fn claim2(cases: &[CaseResult]) -> Claim {
         let Plant::Friction { fs } = c.plant else {
             continue;
         };
-        let any = !c.judged().0.is_empty();
+        let any = !c.judged_df().0.is_empty();
         intersects.push(any);
         // The joint's decoupled inertia and viscous friction, from the case's parameters.
         let (j, b) = (
@@ -119,7 +120,7 @@ fn claim2(cases: &[CaseResult]) -> Claim {
         lines.push(format!(
             "{} (Kp {kp}, Ki {ki}, Kd {kd}, Fs {fs}; {linear}): {} intersection(s){}, simulation {}",
             c.id,
-            c.judged().0.len(),
+            c.judged_df().0.len(),
             if stable_lc(c) { ", a stable one" } else { "" },
             sim(c).as_str()
         ));
@@ -269,24 +270,24 @@ fn claim4(cases: &[CaseResult], maps: &[GainMap]) -> Claim {
 fn claim5(cases: &[CaseResult]) -> Claim {
     let matched: Vec<&CaseResult> = cases
         .iter()
-        .filter(|c| c.judged().1.frequency_error.is_some())
+        .filter(|c| c.judged_df().1.frequency_error.is_some())
         .collect();
     let fe = median(
         matched
             .iter()
-            .filter_map(|c| c.judged().1.frequency_error.map(f64::abs))
+            .filter_map(|c| c.judged_df().1.frequency_error.map(f64::abs))
             .collect(),
     );
     let ae = median(
         matched
             .iter()
-            .filter_map(|c| c.judged().1.amplitude_error.map(f64::abs))
+            .filter_map(|c| c.judged_df().1.amplitude_error.map(f64::abs))
             .collect(),
     );
     let facts: Vec<(f64, f64)> = matched
         .iter()
         .filter_map(|c| {
-            let a = c.judged().1;
+            let a = c.judged_df().1;
             Some((a.frequency_error?.abs(), a.amplitude_error?.abs()))
         })
         .collect();
@@ -356,7 +357,11 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
         }
     );
     let n = r.cases.len();
-    let agree = r.cases.iter().filter(|c| c.judged().1.class_agrees).count();
+    let agree = r
+        .cases
+        .iter()
+        .filter(|c| c.judged().agreement.class_agrees)
+        .count();
     let _ = writeln!(
         s,
         "{n} cases, {agree} where the predicted class matches the simulated one; study time {:.1} s.\n",
@@ -382,17 +387,22 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
     let outside: Vec<&CaseResult> = r
         .cases
         .iter()
-        .filter(|c| c.judged().1.frequency_error.is_some_and(|e| e.abs() > 0.1))
+        .filter(|c| {
+            c.judged_df()
+                .1
+                .frequency_error
+                .is_some_and(|e| e.abs() > 0.1)
+        })
         .collect();
     let matched = r
         .cases
         .iter()
-        .filter(|c| c.judged().1.frequency_error.is_some())
+        .filter(|c| c.judged_df().1.frequency_error.is_some())
         .count();
     let _ = writeln!(
         s,
-        "{matched} simulated limit cycles are matched by a stable prediction; {} of them have a frequency \
-         error above 10 %:\n",
+        "{matched} simulated limit cycles are matched by a stable DF prediction (the coupled DF for a \
+         coupled case); {} of them have a frequency error above 10 %:\n",
         outside.len()
     );
     for c in &outside {
@@ -400,26 +410,28 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             s,
             "- `{}`: frequency error {}; {}",
             c.id,
-            pct(c.judged().1.frequency_error),
-            c.judged().1.note.clone().unwrap_or_default()
+            pct(c.judged_df().1.frequency_error),
+            c.judged_df().1.note.clone().unwrap_or_default()
         );
     }
     let mism: Vec<&CaseResult> = r
         .cases
         .iter()
-        .filter(|c| !c.judged().1.class_agrees)
+        .filter(|c| !c.judged().agreement.class_agrees)
         .collect();
     let _ = writeln!(
         s,
-        "\nCases whose simulated class differs from the predicted one ({}):\n",
+        "\nCases whose simulated class differs from the predicted one of the prediction they are \
+         judged on ({}):\n",
         mism.len()
     );
     for c in &mism {
         let _ = writeln!(
             s,
-            "- `{}`: predicted {}, simulated {}{}",
+            "- `{}`: predicted {} ({}), simulated {}{}",
             c.id,
-            c.judged().1.predicted_class,
+            c.judged().agreement.predicted_class,
+            c.judged_on,
             c.simulation.regime.as_str(),
             c.prediction_error
                 .as_ref()
@@ -429,10 +441,12 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
     s.push('\n');
     s.push_str(&coupled_section(r));
     s.push_str(&exact_orbits_section(&r.cases));
+    s.push_str(&judged_on_section(&r.cases));
+    s.push_str(&rattle_section(&r.cases));
     let _ = writeln!(s, "\n## All cases\n");
     let _ = writeln!(
         s,
-        "| case | predicted limit cycles (a [rad], w [rad/s], stable) | exact orbit, continuous loop (a, w, max abs multiplier) | simulated | a_sim [rad] | w_sim [rad/s] | offset [rad] | w error | a error |\n|---|---|---|---|---|---|---|---|---|"
+        "| case | predicted limit cycles (a [rad], w [rad/s], stable) | rattle orbit (a, w, verdict, largest (transverse) multiplier a half period) | exact orbit, continuous loop (a, w, max abs multiplier) | simulated | a_sim [rad] | w_sim [rad/s] | offset [rad] | judged on | w error | a error |\n|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for c in &r.cases {
         let sm = &c.simulation;
@@ -447,11 +461,13 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             (None, Some(why)) => format!("none: {why}"),
             (None, None) => String::new(),
         };
+        let j = c.judged();
         let _ = writeln!(
             s,
-            "| `{}` | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             c.id,
             prediction_cell(c),
+            rattle_cell(c),
             orbit,
             sm.regime.as_str(),
             if sm.class == Class::LimitCycle {
@@ -469,8 +485,9 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             } else {
                 String::new()
             },
-            pct(c.judged().1.frequency_error),
-            pct(c.judged().1.amplitude_error)
+            j.on,
+            pct(j.agreement.frequency_error),
+            pct(j.agreement.amplitude_error)
         );
     }
     let _ = writeln!(s);
@@ -534,6 +551,220 @@ fn prediction_cell(c: &CaseResult) -> String {
             )
         )
     )
+}
+
+/// The case table's rattle cell: each orbit as "a / w / verdict (multiplier +- error)",
+/// bold when the case is judged on it; a backlash case without the model says why.
+fn rattle_cell(c: &CaseResult) -> String {
+    let Some(r) = &c.prediction_rattle else {
+        return match (&c.prediction_rattle_note, c.plant) {
+            (Some(why), Plant::Backlash { .. }) => format!("none: {why}"),
+            _ => String::new(),
+        };
+    };
+    if r.cycles.is_empty() {
+        return "none found".into();
+    }
+    let t: Vec<String> = r
+        .cycles
+        .iter()
+        .map(|o| {
+            format!(
+                "{} / {} / {} ({:.4} +- {:.0e})",
+                g(o.amplitude),
+                g(o.frequency),
+                o.verdict.as_str(),
+                o.max_multiplier,
+                o.multiplier_error
+            )
+        })
+        .collect();
+    let t = t.join("; ");
+    if c.judged_on == "rattle" {
+        format!("**{t}**")
+    } else {
+        t
+    }
+}
+
+/// Which prediction each case is judged on, and why, grouped by the reason.
+pub fn judged_on_section(cases: &[CaseResult]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "\n## Which prediction each case is judged on\n");
+    let _ = writeln!(
+        s,
+        "A case is judged on the rattle orbit when it is a backlash joint under a VSC with \
+         0 < eps < 1 that has one and the DF that applies has no stable cycle inside the play \
+         (amplitude below h/2); else on the coupled DF for a coupled case, the decoupled DF \
+         otherwise. A rattle orbit counts as a predicted limit cycle when it is stable or stable \
+         apart from its neutral drift family (`stable_but_neutral_drift`: a torque saturated over \
+         every half period leaves the mean position and the common velocity of motor and link \
+         neutral; the orbit's shape attracts, its position does not). The paper's claims (above) \
+         use the DF's predictions only.\n"
+    );
+    let mut groups: Vec<(&str, &str, Vec<&str>)> = Vec::new();
+    for c in cases {
+        match groups
+            .iter_mut()
+            .find(|(on, why, _)| *on == c.judged_on && *why == c.judged_on_reason)
+        {
+            Some(gr) => gr.2.push(&c.id),
+            None => groups.push((c.judged_on, &c.judged_on_reason, vec![&c.id])),
+        }
+    }
+    let _ = writeln!(s, "| judged on | why | cases |\n|---|---|---|");
+    for (on, why, ids) in groups {
+        let ids: Vec<String> = ids.iter().map(|i| format!("`{i}`")).collect();
+        let _ = writeln!(
+            s,
+            "| {on} | {} | {} |",
+            why.replace('|', "/"),
+            ids.join(", ")
+        );
+    }
+    s
+}
+
+/// The simulated limit cycles against the prediction each is judged on (issue 17: matched
+/// within 10 % in frequency and 30 % in amplitude by a stable prediction), and the
+/// rattle orbits of the backlash cases.
+pub fn rattle_section(cases: &[CaseResult]) -> String {
+    let mut s = String::new();
+    let lcs: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.simulation.class == Class::LimitCycle)
+        .collect();
+    if lcs.is_empty() {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "\n## Every simulated limit cycle against its judged prediction\n"
+    );
+    let _ = writeln!(
+        s,
+        "| case | a_sim / w_sim | judged on | predicted a / w | w error / a error | stability of the matched cycle | within 10 % / 30 % |\n|---|---|---|---|---|---|---|"
+    );
+    let mut within = (0, 0, 0);
+    for c in &lcs {
+        let j = c.judged();
+        let a = j.agreement;
+        let (pred, stability) = match a.matched {
+            Some(i) => {
+                let (pa, pw, _) = j.cycles[i];
+                let st = match (&c.prediction_rattle, j.on) {
+                    (Some(r), "rattle") => {
+                        let o = &r.cycles[i];
+                        format!(
+                            "{} ({} {:.4} +- {:.0e} a half period)",
+                            o.verdict.as_str(),
+                            if o.drift_neutral {
+                                "transverse multiplier"
+                            } else {
+                                "largest |multiplier|"
+                            },
+                            o.max_multiplier,
+                            o.multiplier_error
+                        )
+                    }
+                    _ => "stable (Loeb)".into(),
+                };
+                (format!("{} / {}", g(pa), g(pw)), st)
+            }
+            None => ("none".into(), String::new()),
+        };
+        let ok = match (a.frequency_error, a.amplitude_error) {
+            (Some(f), Some(e)) => f.abs() <= 0.1 && e.abs() <= 0.3,
+            _ => false,
+        };
+        if ok {
+            within.0 += 1;
+            if stability.starts_with("stable_but") {
+                within.2 += 1;
+            } else {
+                within.1 += 1;
+            }
+        }
+        let _ = writeln!(
+            s,
+            "| `{}` | {} / {} | {} | {} | {} / {} | {} | {} |",
+            c.id,
+            g(c.simulation.amplitude),
+            g(c.simulation.frequency),
+            j.on,
+            pred,
+            pct(a.frequency_error),
+            pct(a.amplitude_error),
+            stability,
+            if ok { "yes" } else { "no" }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n{} of the {} simulated limit cycles are matched within 10 % in frequency and 30 % in \
+         amplitude: {} by an asymptotically stable prediction, {} by a rattle orbit stable apart \
+         from its neutral drift family.\n",
+        within.0,
+        lcs.len(),
+        within.1,
+        within.2
+    );
+    // What pins the mean of the saturated rattles in the co-simulation, and what the
+    // free-link model leaves out on the coupled arm.
+    let neutral: Vec<(&CaseResult, &jointdf_df::rattle::Rattle)> = cases
+        .iter()
+        .filter(|c| matches!(c.simulation.regime, Class::LimitCycle | Class::Drifting))
+        .filter_map(|c| {
+            let r = c.prediction_rattle.as_ref()?;
+            let o = r.cycles.iter().find(|o| o.drift_neutral)?;
+            Some((c, o))
+        })
+        .collect();
+    if neutral.is_empty() {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "The rattle orbits with a torque saturated over every half period (`drift_neutral`) have \
+         two neutral modes: the mean position and the common velocity of motor and link (a common \
+         velocity makes the mean drift at a constant rate; nothing in the saturated loop restores \
+         it, the 1 ms hold included). In the co-simulations the mean stops only where the torque \
+         leaves saturation for part of the half period (the surface's position term then feeds \
+         the position back). The link accelerates between impacts only on the coupled arm (the \
+         other joint's loop reacting to the impacts), which lowers the gap's relative \
+         acceleration `tau_max / J_M` and with it the frequency of the saturated orbit, \
+         `w ~ sqrt(tau_max / J_M - a_link)`:\n"
+    );
+    let _ = writeln!(
+        s,
+        "| case | simulated | mean drift [rad/s] | unsaturated torque samples | link acceleration along the torque [rad/s^2] | w_sim | rattle w | rattle w at that link acceleration |\n|---|---|---|---|---|---|---|---|"
+    );
+    for (c, o) in neutral {
+        let sm = &c.simulation;
+        let jm = c
+            .prediction_rattle
+            .as_ref()
+            .map_or(f64::NAN, |r| r.model.motor_inertia);
+        let at = sm
+            .link_acceleration_along_torque
+            .map_or(String::new(), |a| {
+                g(o.frequency * (1.0 - a * jm / c.controller.tau_max()).sqrt())
+            });
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {:.2e} | {:.1} % | {} | {} | {} | {} |",
+            c.id,
+            sm.regime.as_str(),
+            sm.drift_rate,
+            100.0 * sm.torque_unsaturated_fraction,
+            sm.link_acceleration_along_torque
+                .map_or(String::new(), |a| format!("{a:.3}")),
+            g(sm.frequency),
+            g(o.frequency),
+            at
+        );
+    }
+    s
 }
 
 fn hold_text(m: &super::predictions::CoupledModel) -> String {
