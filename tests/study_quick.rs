@@ -177,7 +177,12 @@ fn quick_study_reproduces_what_the_physics_guarantees() {
             assert_ne!(c["judged_on"], "rattle", "{id}");
             continue;
         }
-        assert_eq!(pr["model"]["model"], "periodic_impact", "{id}");
+        let model = if c["decoupled"] == true {
+            "periodic_impact"
+        } else {
+            "periodic_impact_coupled_arm"
+        };
+        assert_eq!(pr["model"]["model"], model, "{id}");
         for o in pr["cycles"].as_array().unwrap() {
             for key in [
                 "amplitude",

@@ -5,7 +5,7 @@
 use jointdf_df::ControllerDf;
 use jointdf_df::CoupledPlant;
 use jointdf_df::plant::{link_inertia, motor_inertia};
-use jointdf_df::rattle::{RattleJoint, rattles_in_play, rattles_seen};
+use jointdf_df::rattle::{RattleArm, RattleJoint, coupled_rattle, rattles_in_play, rattles_seen};
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::{JointModel, RobotParams};
 
@@ -51,35 +51,53 @@ fn main() {
                 } else {
                     (j.jl, rattles_in_play(&j, &vsc))
                 };
-                let text: Vec<String> = found
-                    .iter()
-                    .map(|r| {
-                        let m: Vec<String> = r
-                            .multipliers
-                            .iter()
-                            .map(|z| {
-                                if z[1] == 0.0 {
-                                    format!("{:.6}", z[0])
-                                } else {
-                                    format!("{:.6}{:+.6}i", z[0], z[1])
-                                }
-                            })
-                            .collect();
-                        format!(
-                            "{:.3e}, {:.3e}, {:.2}, {:.1}, {}, {:.6} +- {:.1e}, [{}]",
-                            r.amplitude,
-                            r.peak,
-                            r.frequency,
-                            r.impacts_per_second,
-                            r.verdict.as_str(),
-                            r.max_multiplier,
-                            r.multiplier_error,
-                            m.join(", ")
-                        )
-                    })
-                    .collect();
+                // On the coupled arm: the orbit with the link coupled to the other joint
+                // (rigid, under the FOM-VSC), seeded from each free-link orbit.
+                let arm_orbits: Vec<_> = if coupled {
+                    let arm = RattleArm::from_robot(&p, joint, eps, VscParams::default());
+                    found
+                        .iter()
+                        .filter_map(|r| coupled_rattle(&arm, &vsc, r, 1e-5))
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                let show = |found: &[jointdf_df::rattle::Rattle]| -> String {
+                    let text: Vec<String> = found
+                        .iter()
+                        .map(|r| {
+                            let m: Vec<String> = r
+                                .multipliers
+                                .iter()
+                                .map(|z| {
+                                    if z[1] == 0.0 {
+                                        format!("{:.6}", z[0])
+                                    } else {
+                                        format!("{:.6}{:+.6}i", z[0], z[1])
+                                    }
+                                })
+                                .collect();
+                            format!(
+                                "{:.3e}, {:.3e}, {:.2}, {:.1}, {}, {:.6} +- {:.1e}, [{}]",
+                                r.amplitude,
+                                r.peak,
+                                r.frequency,
+                                r.impacts_per_second,
+                                r.verdict.as_str(),
+                                r.max_multiplier,
+                                r.multiplier_error,
+                                m.join(", ")
+                            )
+                        })
+                        .collect();
+                    if text.is_empty() {
+                        "none".into()
+                    } else {
+                        text.join("; ")
+                    }
+                };
                 println!(
-                    "j{}-backlash-eps{eps}-{}-vsc-{} | {:.3} | {}",
+                    "j{}-backlash-eps{eps}-{}-vsc-{} | {:.3} | {}{}",
                     joint + 1,
                     if order == SurfaceOrder::First {
                         "fom"
@@ -88,10 +106,11 @@ fn main() {
                     },
                     if coupled { "coupled" } else { "decoupled" },
                     jl,
-                    if text.is_empty() {
-                        "none".into()
+                    show(&found),
+                    if coupled {
+                        format!("\n    coupled arm | {}", show(&arm_orbits))
                     } else {
-                        text.join("; ")
+                        String::new()
                     }
                 );
             }

@@ -25,6 +25,7 @@
 //! makes every impact), with several impacts per half period, or asymmetric ones.
 
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
+use jointdf_physics::robot::RobotParams;
 use serde::Serialize;
 
 /// The joint: motor inertia `jm`, link inertia `jl`, total play `h`, restitution `eps`.
@@ -96,7 +97,9 @@ pub struct Rattle {
     /// `drift_neutral`, the two neutral ones are the exact `-1` of the structure (their
     /// finite-difference eigenvalues are a Jordan pair, split by the square root of the
     /// differences' error: `neutral_defect` says how far the Jacobian is from the
-    /// structure) and the third is `trace + 2`.
+    /// structure) and the third is `trace + 2`. On the coupled arm ([`coupled_rattle`],
+    /// five multipliers): with `drift_neutral` the two neutral ones and the largest of the
+    /// quotient's three, else the spectral radius only (the other two NaN, null in JSON).
     pub multipliers: [[f64; 2]; 3],
     /// Error estimate of the multipliers: their change between central differences of
     /// step 1e-5 and 1e-6 (relative to the state's scale).
@@ -109,6 +112,8 @@ pub struct Rattle {
     pub neutral_defect: f64,
     /// `(q0, v, v_m)` just after the impact on the `+h/2` wall.
     pub state: [f64; 3],
+    /// On the coupled arm ([`coupled_rattle`]): the other joint's `(q_o, w_o)` then.
+    pub other_state: Option<[f64; 2]>,
 }
 
 /// Motor position and velocity after `t` from `(qm, vm)` under `tau(s) = sat(u0 + u1 s)`.
@@ -452,6 +457,7 @@ fn newton(
                 drift_neutral,
                 neutral_defect: defect,
                 state: x,
+                other_state: None,
             });
         }
         let jac = jacobian(f, x, scale, 1e-6)?;
@@ -504,6 +510,360 @@ pub fn rattles_seen(
         ..*joint
     };
     (j.jl, rattles_in_play(&j, vsc))
+}
+
+/// The joint under test on the coupled arm (linearized at rest at the references 0, the
+/// velocity terms dropped): its link coupled to the other joint, rigid, under a FOM-VSC
+/// (the study's other loop). Between impacts the links obey
+/// `M [q_t'', q_o''] = [0, tau_o]`, `M = [[m_tt, m_to], [m_to, m_oo]]` (`m_oo` with the
+/// other joint's motor), so the link accelerates as the other loop answers the impacts'
+/// reaction; an impact's impulse acts on the motor and on the link coordinate (MODEL.md
+/// sec. 2), so on both links through `M^-1`.
+#[derive(Clone, Debug)]
+pub struct RattleArm {
+    pub jm: f64,
+    pub h: f64,
+    pub eps: f64,
+    pub m_tt: f64,
+    pub m_to: f64,
+    pub m_oo: f64,
+    /// The other joint's controller (first order).
+    pub other: VscParams,
+}
+
+impl RattleArm {
+    /// The arm `p` at rest at `q = 0` (MODEL.md sec. 1, `C2 = 1`), joint `joint` (0 or 1)
+    /// under test, the other joint rigid (its motor and gear on its diagonal) under
+    /// `other`.
+    pub fn from_robot(p: &RobotParams, joint: usize, eps: f64, other: VscParams) -> Self {
+        let l11 = (p.m1 + p.m2) * p.r1 * p.r1 + p.m2 * p.r2 * p.r2 + 2.0 * p.m2 * p.r1 * p.r2;
+        let l12 = p.m2 * p.r2 * p.r2 + p.m2 * p.r1 * p.r2;
+        let l22 = p.m2 * p.r2 * p.r2;
+        let (m_tt, m_oo) = if joint == 0 {
+            (l11, l22 + p.j2m + p.j2g)
+        } else {
+            (l22, l11 + p.j1m + p.j1g)
+        };
+        RattleArm {
+            jm: crate::plant::motor_inertia(p, joint),
+            h: p.joints[joint].h,
+            eps,
+            m_tt,
+            m_to: l12,
+            m_oo,
+            other,
+        }
+    }
+
+    /// The link inertia an impact sees, `1 / (M^-1)_tt`.
+    pub fn impact_inertia(&self) -> f64 {
+        1.0 / self.minv().0
+    }
+
+    fn minv(&self) -> (f64, f64, f64) {
+        let det = self.m_tt * self.m_oo - self.m_to * self.m_to;
+        (self.m_oo / det, -self.m_to / det, self.m_tt / det)
+    }
+
+    /// `d/dt [q_t, v_t, q_m, v_m, q_o, w_o]` and the torque of the joint under test.
+    fn rhs(&self, c: &VscParams, s: [f64; 6]) -> ([f64; 6], f64) {
+        let [qt, vt, _, vm, qo, wo] = s;
+        let (_, i_to, i_oo) = self.minv();
+        let o = &self.other;
+        let tau_o = (o.k * -(wo + o.c * qo)).clamp(-o.tau_max, o.tau_max);
+        let at = i_to * tau_o;
+        let sigma = match c.order {
+            SurfaceOrder::First => -(vt + c.c * qt),
+            SurfaceOrder::Second => {
+                -(at + 2.0 * c.xi * c.omega_n * vt + c.omega_n * c.omega_n * qt)
+            }
+        };
+        let tau = (c.k * sigma).clamp(-c.tau_max, c.tau_max);
+        ([vt, at, vm, tau / self.jm, wo, i_oo * tau_o], tau)
+    }
+
+    fn rk4(&self, c: &VscParams, s: [f64; 6], dt: f64) -> [f64; 6] {
+        let add = |a: [f64; 6], k: [f64; 6], f: f64| [0, 1, 2, 3, 4, 5].map(|i| a[i] + f * k[i]);
+        let k1 = self.rhs(c, s).0;
+        let k2 = self.rhs(c, add(s, k1, 0.5 * dt)).0;
+        let k3 = self.rhs(c, add(s, k2, 0.5 * dt)).0;
+        let k4 = self.rhs(c, add(s, k3, dt)).0;
+        [0, 1, 2, 3, 4, 5].map(|i| s[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    }
+
+    /// The half map from just after an impact on the `+h/2` wall, `x = (q_t, v_t, v_m,
+    /// q_o, w_o)`, to just after the next, on the `-h/2` wall, by RK4 steps of `dt`
+    /// (the crossing step shortened to the crossing): the state, the flight time, and
+    /// whether the torque stayed saturated with one sign.
+    fn half_map(
+        &self,
+        c: &VscParams,
+        x: [f64; 5],
+        dt: f64,
+        t_max: f64,
+    ) -> Option<([f64; 5], f64, bool)> {
+        let [qt, vt, vm, qo, wo] = x;
+        if vm - vt >= 0.0 {
+            return None;
+        }
+        let mut st = [qt, vt, qt + 0.5 * self.h, vm, qo, wo];
+        let tau0 = self.rhs(c, st).1;
+        let mut sat = tau0.abs() >= c.tau_max;
+        let gap = |s: &[f64; 6]| s[2] - s[0];
+        let mut t = 0.0;
+        while t < t_max {
+            let next = self.rk4(c, st, dt);
+            if gap(&next) >= 0.5 * self.h {
+                return None;
+            }
+            if gap(&next) <= -0.5 * self.h {
+                let (mut lo, mut hi) = (0.0, dt);
+                for _ in 0..60 {
+                    let m = 0.5 * (lo + hi);
+                    if gap(&self.rk4(c, st, m)) <= -0.5 * self.h {
+                        hi = m;
+                    } else {
+                        lo = m;
+                    }
+                }
+                let [qt, vt, _, vm, qo, wo] = self.rk4(c, st, hi);
+                let (i_tt, i_to, _) = self.minv();
+                let u = vm - vt;
+                let p = (1.0 + self.eps) * u / (1.0 / self.jm + i_tt);
+                return Some((
+                    [qt, vt + i_tt * p, vm - p / self.jm, qo, wo + i_to * p],
+                    t + hi,
+                    sat,
+                ));
+            }
+            st = next;
+            t += dt;
+            let tau = self.rhs(c, st).1;
+            sat &= tau.abs() >= c.tau_max && tau.signum() == tau0.signum();
+        }
+        None
+    }
+}
+
+/// The symmetric one-impact-per-half-period orbit of the joint under test on the
+/// coupled arm ([`RattleArm`]), by Newton on `P(x) = -x` in the five unknowns, seeded
+/// from `seed` (the free link's orbit: its `(q0, v, v_m)`, the other joint at rest).
+/// The flow by RK4 at `dt`; the multipliers as for the free link (two difference steps;
+/// with a torque saturated throughout, the mean position and the common velocity of the
+/// joint's motor and link are still neutral, the other joint's loop sees neither, and
+/// the stability is that of the quotient map, the largest of its three multipliers).
+/// `Rattle::multipliers` holds the three of largest modulus; `state` the joint's
+/// `(q0, v, v_m)`, `other_state` the other joint's `(q_o, w_o)`.
+pub fn coupled_rattle(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) -> Option<Rattle> {
+    let t_max = 3.0 * std::f64::consts::PI / seed.frequency;
+    let f = |x: [f64; 5]| -> Option<[f64; 5]> {
+        arm.half_map(vsc, x, dt, t_max)
+            .map(|(y, _, _)| [0, 1, 2, 3, 4].map(|i| y[i] + x[i]))
+    };
+    let [q0, v0, vm0] = seed.state;
+    let mut x = [q0, v0, vm0, 0.0, 0.0];
+    let scale = [
+        q0.abs(),
+        v0.abs(),
+        v0.abs().max(vm0.abs()),
+        q0.abs(),
+        v0.abs(),
+    ];
+    let norm = |r: &[f64; 5]| {
+        (0..5)
+            .map(|i| (r[i] / scale[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let jac = |x: [f64; 5], rel: f64| -> Option<[[f64; 5]; 5]> {
+        let mut j = [[0.0; 5]; 5];
+        for k in 0..5 {
+            let hk = rel * scale[k];
+            let (mut xp, mut xm) = (x, x);
+            xp[k] += hk;
+            xm[k] -= hk;
+            let (fp, fm) = (f(xp)?, f(xm)?);
+            for r in 0..5 {
+                j[r][k] = (fp[r] - fm[r]) / (2.0 * hk);
+            }
+        }
+        Some(j)
+    };
+    for _ in 0..40 {
+        let r = f(x)?;
+        let size = norm(&r);
+        if size < 1e-10 {
+            break;
+        }
+        let dx = solve_n(jac(x, 1e-6)?, r)?;
+        let mut step = 1.0;
+        loop {
+            let xn = [0, 1, 2, 3, 4].map(|i| x[i] - step * dx[i]);
+            if let Some(rn) = f(xn)
+                && norm(&rn) < size
+            {
+                x = xn;
+                break;
+            }
+            step *= 0.5;
+            if step < 1e-6 {
+                return None;
+            }
+        }
+    }
+    if norm(&f(x)?) >= 1e-8 {
+        return None;
+    }
+    let (_, t_half, drift_neutral) = arm.half_map(vsc, x, dt, t_max)?;
+    // -P's Jacobian: I - D(residual).
+    let minus_p = |rel: f64| -> Option<[[f64; 5]; 5]> {
+        let mut m = jac(x, rel)?.map(|r| r.map(|v| -v));
+        for (i, row) in m.iter_mut().enumerate() {
+            row[i] += 1.0;
+        }
+        Some(m)
+    };
+    let (mf, mc) = (minus_p(1e-6)?, minus_p(1e-5)?);
+    let (mults, err, rho, defect) = if drift_neutral {
+        // The quotient by {e_q, w = (0, 1, 1, 0, 0)}: in the basis (e_q, w, e_v, e_qo,
+        // e_wo) the coordinates of y are (y0, y2, y1 - y2, y3, y4).
+        let quotient = |m: &[[f64; 5]; 5]| {
+            let mut q = [[0.0; 3]; 3];
+            for (jc, col) in [1usize, 3, 4].iter().enumerate() {
+                let y: [f64; 5] = [0, 1, 2, 3, 4].map(|r| m[r][*col]);
+                q[0][jc] = y[1] - y[2];
+                q[1][jc] = y[3];
+                q[2][jc] = y[4];
+            }
+            q
+        };
+        let (ef, ec) = (eigenvalues3(quotient(&mf)), eigenvalues3(quotient(&mc)));
+        let err = ef
+            .iter()
+            .zip(&ec)
+            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+            .fold(0.0, f64::max);
+        let col =
+            |v: [f64; 5]| [0, 1, 2, 3, 4].map(|r| (0..5).map(|k| mf[r][k] * v[k]).sum::<f64>());
+        let me = col([1.0, 0.0, 0.0, 0.0, 0.0]);
+        let mw = col([0.0, 1.0, 1.0, 0.0, 0.0]);
+        let want_e = [-1.0, 0.0, 0.0, 0.0, 0.0];
+        let want_w = [-t_half, -1.0, -1.0, 0.0, 0.0];
+        let defect = (0..5)
+            .map(|i| {
+                (me[i] - want_e[i])
+                    .abs()
+                    .max((mw[i] - want_w[i]).abs() / if i == 0 { t_half } else { 1.0 })
+            })
+            .fold(0.0, f64::max);
+        let rho = ef[0][0].hypot(ef[0][1]);
+        let mut m3 = [[-1.0, 0.0], [-1.0, 0.0], ef[0]];
+        m3.sort_by(|a, b| b[0].hypot(b[1]).total_cmp(&a[0].hypot(a[1])));
+        (m3, err, rho, defect)
+    } else {
+        let (rf, rc) = (spectral_radius_n(mf), spectral_radius_n(mc));
+        (
+            [[rf, 0.0], [f64::NAN, 0.0], [f64::NAN, 0.0]],
+            (rf - rc).abs(),
+            rf,
+            0.0,
+        )
+    };
+    let verdict = if rho < 1.0 - err {
+        if drift_neutral {
+            RattleVerdict::StableButNeutralDrift
+        } else {
+            RattleVerdict::Stable
+        }
+    } else if rho > 1.0 + err {
+        RattleVerdict::Unstable
+    } else {
+        RattleVerdict::Undecided
+    };
+    let peak = -x[0];
+    let frequency = std::f64::consts::PI / t_half;
+    // The link's motion is no longer a triangle wave: its fundamental over the period
+    // (the half period's flight sampled, the second half by the symmetry).
+    let amplitude = {
+        let n = 400;
+        let h = t_half / n as f64;
+        let mut st = [x[0], x[1], x[0] + 0.5 * arm.h, x[2], x[3], x[4]];
+        let (mut a, mut b) = (0.0, 0.0);
+        for k in 0..n {
+            let t = (k as f64 + 0.5) * h;
+            let mid = arm.rk4(vsc, st, 0.5 * h);
+            // the second half period is -q(t - T/2): the same contribution to the
+            // odd harmonics
+            a += 2.0 * mid[0] * (frequency * t).cos() * h;
+            b += 2.0 * mid[0] * (frequency * t).sin() * h;
+            st = arm.rk4(vsc, st, h);
+        }
+        let period = 2.0 * t_half;
+        2.0 / period * a.hypot(b)
+    };
+    (peak > 0.0 && x[1] > 0.0).then_some(Rattle {
+        amplitude,
+        peak,
+        frequency,
+        impacts_per_second: frequency / std::f64::consts::PI,
+        stable: verdict == RattleVerdict::Stable,
+        verdict,
+        max_multiplier: rho,
+        multipliers: mults,
+        multiplier_error: err,
+        drift_neutral,
+        neutral_defect: defect,
+        state: [x[0], x[1], x[2]],
+        other_state: Some([x[3], x[4]]),
+    })
+}
+
+/// Gaussian elimination with partial pivoting.
+fn solve_n<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
+    for col in 0..N {
+        let piv = (col..N).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[piv][col] == 0.0 || !a[piv][col].is_finite() {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        let pivot_row = a[col];
+        for r in col + 1..N {
+            let f = a[r][col] / pivot_row[col];
+            for (v, p) in a[r].iter_mut().zip(&pivot_row).skip(col) {
+                *v -= f * p;
+            }
+            b[r] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; N];
+    for r in (0..N).rev() {
+        let s: f64 = (r + 1..N).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    Some(x)
+}
+
+/// Spectral radius by Gelfand's formula, `|A^k|^(1/k)` with `k = 2^50` by normalized
+/// squarings (the bias `ln(cond) / k` of fewer squarings is 1e-3 at `k = 2^10`).
+fn spectral_radius_n<const N: usize>(m: [[f64; N]; N]) -> f64 {
+    let (mut p, mut log, mut k) = (m, 0.0, 1.0);
+    for _ in 0..50 {
+        let mut c = [[0.0; N]; N];
+        for i in 0..N {
+            for j in 0..N {
+                c[i][j] = (0..N).map(|l| p[i][l] * p[l][j]).sum();
+            }
+        }
+        k *= 2.0;
+        let n = c.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
+        if !(n > 0.0 && n.is_finite()) {
+            return if n == 0.0 { 0.0 } else { f64::INFINITY };
+        }
+        log = 2.0 * log + n.ln();
+        p = c.map(|r| r.map(|v| v / n));
+    }
+    (log / k).exp()
 }
 
 #[cfg(test)]
@@ -709,5 +1069,120 @@ mod tests {
             }
         }
         (q, v)
+    }
+
+    /// The coupled-arm orbit (RK4 flow, numerical fundamental) without coupling is the
+    /// free link's (exact piecewise-polynomial flow, triangle wave): two implementations
+    /// of the same orbit, its multipliers included.
+    #[test]
+    fn uncoupled_arm_rattle_is_the_free_link_rattle() {
+        for c in [VscParams::default(), som()] {
+            let j = RattleJoint {
+                jm: 5.0,
+                jl: 4.0,
+                h: 0.018,
+                eps: 0.8,
+            };
+            let arm = RattleArm {
+                jm: j.jm,
+                h: j.h,
+                eps: j.eps,
+                m_tt: j.jl,
+                m_to: 0.0,
+                m_oo: 15.75,
+                other: VscParams::default(),
+            };
+            let free = rattles_in_play(&j, &c);
+            let r = free
+                .iter()
+                .find(|r| r.verdict.attracting())
+                .expect("an orbit");
+            let a = coupled_rattle(&arm, &c, r, 1e-5).expect("the coupled-arm orbit");
+            assert!(
+                (a.frequency / r.frequency - 1.0).abs() < 1e-6,
+                "{a:?} vs {r:?}"
+            );
+            assert!((a.peak / r.peak - 1.0).abs() < 1e-6, "{a:?} vs {r:?}");
+            assert!(
+                (a.amplitude / r.amplitude - 1.0).abs() < 1e-4,
+                "{a:?} vs {r:?}"
+            );
+            assert_eq!(a.verdict, r.verdict);
+            assert_eq!(a.drift_neutral, r.drift_neutral);
+            // The other joint stays at rest; its multipliers join the free link's: its
+            // linear loop `m_oo q'' = -K (q' + c q)`, underdamped, decays by
+            // `exp(-K t / (2 m_oo))` over the half period `t`.
+            let [qo, wo] = a.other_state.unwrap();
+            assert!(qo.abs() < 1e-9 && wo.abs() < 1e-9, "{qo} {wo}");
+            let o = &arm.other;
+            assert!(o.k * o.k < 4.0 * arm.m_oo * o.k * o.c);
+            let t_half = std::f64::consts::PI / r.frequency;
+            let other = (-o.k * t_half / (2.0 * arm.m_oo)).exp();
+            let want = r.max_multiplier.max(other);
+            assert!(
+                (a.max_multiplier - want).abs() < 1e-4,
+                "{} vs {want} (free link {}, other joint {other})",
+                a.max_multiplier,
+                r.max_multiplier
+            );
+        }
+    }
+
+    /// The coupled-arm orbit is a periodic orbit of the same arm stepped directly
+    /// (semi-implicit Euler at 1 us, the impact applied at the step the gap is crossed).
+    #[test]
+    fn coupled_arm_rattle_is_a_periodic_orbit_of_the_stepped_arm() {
+        let arm = RattleArm::from_robot(&RobotParams::default(), 1, 0.8, VscParams::default());
+        let c = som();
+        let j = RattleJoint {
+            jm: arm.jm,
+            jl: arm.impact_inertia(),
+            h: arm.h,
+            eps: arm.eps,
+        };
+        let seed = *rattles_in_play(&j, &c).first().expect("a free-link orbit");
+        let r = coupled_rattle(&arm, &c, &seed, 1e-5).expect("the coupled-arm orbit");
+        // It differs from the free link's: the link accelerates between impacts.
+        assert!(
+            r.frequency < 0.95 * seed.frequency,
+            "{} vs {}",
+            r.frequency,
+            seed.frequency
+        );
+        let (i_tt, i_to, i_oo) = arm.minv();
+        let [q0, v0, vm0] = r.state;
+        let [qo0, wo0] = r.other_state.unwrap();
+        let (mut qt, mut vt, mut qm, mut vm, mut qo, mut wo) =
+            (q0, v0, q0 + 0.5 * arm.h, vm0, qo0, wo0);
+        let dt = 1e-6;
+        let n = ((2.0 * std::f64::consts::PI / r.frequency + 1e-4) / dt).round() as usize;
+        for _ in 0..n {
+            let o = &arm.other;
+            let tau_o = (o.k * -(wo + o.c * qo)).clamp(-o.tau_max, o.tau_max);
+            let at = i_to * tau_o;
+            let sigma = -(at + 2.0 * c.xi * c.omega_n * vt + c.omega_n * c.omega_n * qt);
+            let tau = (c.k * sigma).clamp(-c.tau_max, c.tau_max);
+            vm += tau / arm.jm * dt;
+            vt += at * dt;
+            wo += i_oo * tau_o * dt;
+            qm += vm * dt;
+            qt += vt * dt;
+            qo += wo * dt;
+            let d = qm - qt;
+            if d.abs() >= 0.5 * arm.h && (vm - vt) * d > 0.0 {
+                let p = (1.0 + arm.eps) * (vm - vt) / (1.0 / arm.jm + i_tt);
+                vm -= p / arm.jm;
+                vt += i_tt * p;
+                wo += i_to * p;
+            }
+        }
+        // 0.1 ms after the period's closing impact: nearly the state after it.
+        let scale = v0.abs();
+        assert!((vt - v0).abs() < 5e-3 * scale, "link velocity {vt} vs {v0}");
+        assert!((wo - wo0).abs() < 5e-3 * scale, "other joint {wo} vs {wo0}");
+        assert!(
+            (qt - (q0 + v0 * 1e-4)).abs() < 5e-3 * r.peak,
+            "link {qt} vs {q0}"
+        );
     }
 }

@@ -111,8 +111,8 @@ pub(super) fn compare_rattle(cycles: &[Rattle], sim: &Simulation, coupled: bool)
     let (mut a, _) = agreement_core(&c, sim);
     if a.frequency_error.is_some_and(|fe| fe.abs() > 0.1) {
         a.note = Some(if coupled {
-            "the free-link model stands for the arm by the link inertia seen at the orbit's frequency: \
-             the other joint's motion between impacts and the 1 ms hold of the torque are not modelled"
+            "the coupled-arm model is linearized at the references, and the 1 ms hold of the torque \
+             is not modelled"
                 .into()
         } else {
             "the 1 ms hold of the torque is not modelled".into()
@@ -172,12 +172,15 @@ pub(super) fn judged_on(
         format!(
             "the rattle orbit: the DF has no stable cycle inside the play (h/2 = {half:.3e} rad), where \
              under a sinusoidal torque the link rests or moves by at least 0.3 h; the periodic-impact \
-             orbit is the cycle inside the play (link inertia {:.3} kg m^2, {})",
-            r.model.link_inertia,
+             orbit is the cycle inside the play ({})",
             if r.model.link_inertia_from == "decoupled" {
-                "the decoupled link"
+                format!("the free link, {:.3} kg m^2", r.model.link_inertia)
             } else {
-                "seen through the coupling"
+                format!(
+                    "the link coupled to the other joint under its {}, impact inertia {:.3} kg m^2",
+                    r.model.other_controller.as_deref().unwrap_or("controller"),
+                    r.model.link_inertia
+                )
             }
         ),
     )

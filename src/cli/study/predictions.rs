@@ -3,11 +3,14 @@
 //! orbits of a backlash joint under a VSC inside the play, which no DF represents.
 
 use jointdf_df::plant::{link_inertia, motor_inertia};
-use jointdf_df::rattle::{Rattle, RattleJoint, rattles_in_play, rattles_seen};
+use jointdf_df::rattle::{
+    Rattle, RattleArm, RattleJoint, coupled_rattle, rattles_in_play, rattles_seen,
+};
 use jointdf_df::{
     Bounds, Complex, ControllerDf, CoupledPlant, PlantDf, Prediction, SolveOptions, logspace,
     predict_coupled_with,
 };
+use jointdf_physics::controllers::SurfaceOrder;
 use serde::Serialize;
 
 use super::cases::{Case, Plant};
@@ -193,21 +196,29 @@ pub(super) fn predict_coupled_case(case: &Case) -> Option<CoupledPrediction> {
 /// The periodic-impact model of a backlash rattle, as results.json records it.
 #[derive(Clone, Debug, Serialize)]
 pub struct RattleModel {
-    /// Always "periodic_impact": the link free between impacts, the VSC's torque exact
-    /// along the free flight, the symmetric orbit with one impact a half period
-    /// (jointdf-df's `rattle` module); no hold of the torque, no other joint.
+    /// "periodic_impact" (decoupled): the link free between impacts, the VSC's torque
+    /// exact along the free flight, the flow exact (jointdf-df's `rattle`);
+    /// "periodic_impact_coupled_arm" (coupled): the link coupled to the other joint,
+    /// rigid under its controller, the arm linearized at rest at the references, the
+    /// flow by RK4 at `flow_step` (`coupled_rattle`). The symmetric orbit with one
+    /// impact a half period in both; no hold of the torque.
     pub model: &'static str,
     /// Motor and gear inertia J_M [kg m^2].
     pub motor_inertia: f64,
-    /// The link inertia [kg m^2]: the decoupled link's, or on the coupled arm the one the
-    /// link sees through the coupling at the orbit's frequency (the other joint under
-    /// its controller, linear).
+    /// The link inertia an impact sees [kg m^2]: the decoupled link's, or on the coupled
+    /// arm `1 / (M^-1)_tt`.
     pub link_inertia: f64,
-    /// "decoupled" or "seen_through_coupling".
+    /// "decoupled" or "coupled_arm".
     pub link_inertia_from: &'static str,
     /// The total play h [rad] and the restitution.
     pub play: f64,
     pub eps: f64,
+    /// Coupled: the links' mass matrix at the references `[m_tt, m_to, m_oo]` (the other
+    /// joint's motor in `m_oo`) [kg m^2], the other joint's controller and the RK4 step
+    /// [s].
+    pub mass_matrix: Option<[f64; 3]>,
+    pub other_controller: Option<String>,
+    pub flow_step: Option<f64>,
 }
 
 /// A backlash case's rattle orbits (next to the DF predictions).
@@ -218,7 +229,16 @@ pub struct RattlePrediction {
     /// `frequency`, `stable` (asymptotically), `verdict`, `max_multiplier`,
     /// `multipliers`, `multiplier_error`, `drift_neutral`, ...).
     pub cycles: Vec<Rattle>,
+    /// Coupled: the free-link orbits with the link inertia seen through the coupling at
+    /// the orbit's frequency (the seeds of `cycles`, the approximation before the
+    /// coupled-arm model); null for a decoupled case.
+    pub free_link_cycles: Option<Vec<Rattle>>,
+    /// The free-link inertia of `free_link_cycles` [kg m^2].
+    pub free_link_inertia: Option<f64>,
 }
+
+/// The RK4 step of the coupled-arm rattle [s].
+const COUPLED_FLOW_STEP: f64 = 1e-5;
 
 /// The rattle orbits of a backlash case with 0 < eps < 1 under a VSC, or why the model
 /// does not apply.
@@ -246,23 +266,51 @@ pub(super) fn predict_rattle_case(case: &Case) -> Result<RattlePrediction, Strin
         h: p.joints[k].h,
         eps,
     };
-    let (jl, from, cycles) = if case.decoupled {
-        (joint.jl, "decoupled", rattles_in_play(&joint, &vsc))
-    } else {
-        let plant = CoupledPlant::new(&p, k, [0.0, 0.0], case.other_controller().df()?)
-            .map_err(|e| e.to_string())?;
-        let (jl, cycles) = rattles_seen(&joint, &vsc, &|w| plant.link_inertia_seen(w), 60.0);
-        (jl, "seen_through_coupling", cycles)
+    let mut model = RattleModel {
+        model: "periodic_impact",
+        motor_inertia: joint.jm,
+        link_inertia: joint.jl,
+        link_inertia_from: "decoupled",
+        play: joint.h,
+        eps,
+        mass_matrix: None,
+        other_controller: None,
+        flow_step: None,
     };
+    if case.decoupled {
+        return Ok(RattlePrediction {
+            model,
+            cycles: rattles_in_play(&joint, &vsc),
+            free_link_cycles: None,
+            free_link_inertia: None,
+        });
+    }
+    let other = case.other_controller();
+    let ControllerDf::Vsc(other_vsc) = other.df()? else {
+        return Err("the other joint under a PID: the coupled-arm model is for a FOM-VSC".into());
+    };
+    if other_vsc.order != SurfaceOrder::First {
+        return Err(
+            "the other joint under a SOM-VSC: the coupled-arm model is for a FOM-VSC".into(),
+        );
+    }
+    let plant = CoupledPlant::new(&p, k, [0.0, 0.0], other.df()?).map_err(|e| e.to_string())?;
+    let (seen, free) = rattles_seen(&joint, &vsc, &|w| plant.link_inertia_seen(w), 60.0);
+    let arm = RattleArm::from_robot(&p, k, eps, other_vsc);
+    let cycles: Vec<Rattle> = free
+        .iter()
+        .filter_map(|r| coupled_rattle(&arm, &vsc, r, COUPLED_FLOW_STEP))
+        .collect();
+    model.model = "periodic_impact_coupled_arm";
+    model.link_inertia = arm.impact_inertia();
+    model.link_inertia_from = "coupled_arm";
+    model.mass_matrix = Some([arm.m_tt, arm.m_to, arm.m_oo]);
+    model.other_controller = Some(other.label());
+    model.flow_step = Some(COUPLED_FLOW_STEP);
     Ok(RattlePrediction {
-        model: RattleModel {
-            model: "periodic_impact",
-            motor_inertia: joint.jm,
-            link_inertia: jl,
-            link_inertia_from: from,
-            play: joint.h,
-            eps,
-        },
+        model,
         cycles,
+        free_link_cycles: Some(free),
+        free_link_inertia: Some(seen),
     })
 }

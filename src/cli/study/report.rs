@@ -562,9 +562,6 @@ fn rattle_cell(c: &CaseResult) -> String {
             _ => String::new(),
         };
     };
-    if r.cycles.is_empty() {
-        return "none found".into();
-    }
     let t: Vec<String> = r
         .cycles
         .iter()
@@ -579,11 +576,40 @@ fn rattle_cell(c: &CaseResult) -> String {
             )
         })
         .collect();
-    let t = t.join("; ");
-    if c.judged_on == "rattle" {
+    let t = if t.is_empty() {
+        "none found".to_owned()
+    } else {
+        t.join("; ")
+    };
+    let t = if c.judged_on == "rattle" {
         format!("**{t}**")
     } else {
         t
+    };
+    match (&r.free_link_cycles, r.free_link_inertia) {
+        (Some(free), Some(jl)) => {
+            let f: Vec<String> = free
+                .iter()
+                .map(|o| {
+                    format!(
+                        "{} / {} / {}",
+                        g(o.amplitude),
+                        g(o.frequency),
+                        o.verdict.as_str()
+                    )
+                })
+                .collect();
+            format!(
+                "coupled arm: {t}<br>free link ({} kg m^2): {}",
+                g(jl),
+                if f.is_empty() {
+                    "none".into()
+                } else {
+                    f.join("; ")
+                }
+            )
+        }
+        _ => t,
     }
 }
 
@@ -716,7 +742,8 @@ pub fn rattle_section(cases: &[CaseResult]) -> String {
         .filter(|c| matches!(c.simulation.regime, Class::LimitCycle | Class::Drifting))
         .filter_map(|c| {
             let r = c.prediction_rattle.as_ref()?;
-            let o = r.cycles.iter().find(|o| o.drift_neutral)?;
+            let free = r.free_link_cycles.as_ref().unwrap_or(&r.cycles);
+            let o = free.iter().find(|o| o.drift_neutral)?;
             Some((c, o))
         })
         .collect();
@@ -731,28 +758,30 @@ pub fn rattle_section(cases: &[CaseResult]) -> String {
          it, the 1 ms hold included). In the co-simulations the mean stops only where the torque \
          leaves saturation for part of the half period (the surface's position term then feeds \
          the position back). The link accelerates between impacts only on the coupled arm (the \
-         other joint's loop reacting to the impacts), which lowers the gap's relative \
-         acceleration `tau_max / J_M` and with it the frequency of the saturated orbit, \
-         `w ~ sqrt(tau_max / J_M - a_link)`:\n"
+         other joint's loop answering the impacts' reaction), which lowers the gap's relative \
+         acceleration `tau_max / J_M` and with it the free link's saturated orbit's frequency, \
+         `w ~ sqrt(tau_max / J_M - a_link)`; the coupled-arm model computes that motion:\n"
     );
     let _ = writeln!(
         s,
-        "| case | simulated | mean drift [rad/s] | unsaturated torque samples | link acceleration along the torque [rad/s^2] | w_sim | rattle w | rattle w at that link acceleration |\n|---|---|---|---|---|---|---|---|"
+        "| case | simulated | mean drift [rad/s] | unsaturated torque samples | link acceleration along the torque [rad/s^2] | w_sim | free-link rattle w | free link at that link acceleration | coupled-arm rattle w |\n|---|---|---|---|---|---|---|---|---|"
     );
     for (c, o) in neutral {
         let sm = &c.simulation;
-        let jm = c
-            .prediction_rattle
-            .as_ref()
-            .map_or(f64::NAN, |r| r.model.motor_inertia);
+        let r = c.prediction_rattle.as_ref();
+        let jm = r.map_or(f64::NAN, |r| r.model.motor_inertia);
         let at = sm
             .link_acceleration_along_torque
             .map_or(String::new(), |a| {
                 g(o.frequency * (1.0 - a * jm / c.controller.tau_max()).sqrt())
             });
+        let coupled = r
+            .filter(|r| r.free_link_cycles.is_some())
+            .and_then(|r| r.cycles.iter().find(|x| x.drift_neutral))
+            .map_or(String::new(), |x| g(x.frequency));
         let _ = writeln!(
             s,
-            "| `{}` | {} | {:.2e} | {:.1} % | {} | {} | {} | {} |",
+            "| `{}` | {} | {:.2e} | {:.1} % | {} | {} | {} | {} | {} |",
             c.id,
             sm.regime.as_str(),
             sm.drift_rate,
@@ -761,7 +790,8 @@ pub fn rattle_section(cases: &[CaseResult]) -> String {
                 .map_or(String::new(), |a| format!("{a:.3}")),
             g(sm.frequency),
             g(o.frequency),
-            at
+            at,
+            coupled
         );
     }
     s
