@@ -185,3 +185,70 @@ pub(super) fn judged_on(
         ),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::cases::Controller;
+    use super::super::predictions::predict_rattle_case;
+    use super::*;
+    use jointdf_df::Complex;
+
+    fn case(plant: Plant) -> Case {
+        Case {
+            id: "test".into(),
+            groups: vec!["base"],
+            joint: 2,
+            plant,
+            controller: Controller::fom(),
+            decoupled: true,
+            stop_time: 1.0,
+            step: 1e-3,
+        }
+    }
+
+    fn df_cycle(amplitude: f64, stable: bool) -> Prediction {
+        let z = Complex::new(0.0, 0.0);
+        Prediction {
+            amplitude,
+            frequency: 2.0,
+            torque: 1.0,
+            stable,
+            loeb: if stable { 1.0 } else { -1.0 },
+            distortion: 0.0,
+            controller_distortion: 0.0,
+            plant_distortion: 0.0,
+            residual: 0.0,
+            nc: z,
+            neg_inv_np: z,
+            plant_rel_error: 0.0,
+            plant_periodic: true,
+        }
+    }
+
+    /// The rattle orbit is judged only where the DF has no stable cycle inside the play
+    /// (h/2 = 9e-3 rad by default); outside backlash, or without the model, the DF.
+    #[test]
+    fn judged_on_the_rattle_only_without_a_df_cycle_inside_the_play() {
+        let c = case(Plant::Backlash { eps: 0.8 });
+        let r = predict_rattle_case(&c).expect("the rattle model applies");
+        assert!(!r.cycles.is_empty());
+        let on = |df: &[Prediction]| judged_on(&c, df, "decoupled", Some(&r), None).0;
+        assert_eq!(on(&[]), "rattle");
+        // an unstable DF cycle inside the play, or a stable one outside it: the rattle
+        assert_eq!(on(&[df_cycle(5e-3, false)]), "rattle");
+        assert_eq!(on(&[df_cycle(2e-2, true)]), "rattle");
+        // a stable DF cycle inside the play: the DF
+        assert_eq!(on(&[df_cycle(5e-3, true)]), "decoupled");
+        // no rattle model (eps = 0): the DF, with the model's reason
+        let c0 = case(Plant::Backlash { eps: 0.0 });
+        let why = predict_rattle_case(&c0).expect_err("eps = 0 is outside the model");
+        let (on0, reason) = judged_on(&c0, &[], "decoupled", None, Some(&why));
+        assert_eq!(on0, "decoupled");
+        assert!(reason.contains("eps = 0"), "{reason}");
+        assert!(predict_rattle_case(&case(Plant::Flexible)).is_err());
+        assert_eq!(
+            judged_on(&case(Plant::Flexible), &[], "coupled", None, None).0,
+            "coupled"
+        );
+    }
+}

@@ -687,7 +687,7 @@ pub fn rattle_section(cases: &[CaseResult]) -> String {
                             if o.drift_neutral {
                                 "transverse multiplier"
                             } else {
-                                "largest |multiplier|"
+                                "largest multiplier modulus"
                             },
                             o.max_multiplier,
                             o.multiplier_error
