@@ -25,6 +25,7 @@
 //! makes every impact), with several impacts per half period, or asymmetric ones.
 
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
+use jointdf_physics::robot::RobotParams;
 use serde::Serialize;
 
 /// The joint: motor inertia `jm`, link inertia `jl`, total play `h`, restitution `eps`.
@@ -34,6 +35,44 @@ pub struct RattleJoint {
     pub jl: f64,
     pub h: f64,
     pub eps: f64,
+}
+
+/// How a rattle orbit's multipliers decide its stability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RattleVerdict {
+    /// Every multiplier below 1 by more than its error: asymptotically stable.
+    Stable,
+    /// A torque saturated over the whole half period: the mean position and the common
+    /// velocity of motor and link are neutral (two multipliers exactly 1, a Jordan pair:
+    /// a common velocity makes the mean drift linearly, nothing restores it); the
+    /// multiplier transverse to that family is below 1 by more than its error. The
+    /// orbit's shape (amplitude, frequency) attracts, its position does not.
+    StableButNeutralDrift,
+    /// A (transverse) multiplier above 1 by more than its error.
+    Unstable,
+    /// The largest (transverse) multiplier is within its error of 1.
+    Undecided,
+}
+
+impl RattleVerdict {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RattleVerdict::Stable => "stable",
+            RattleVerdict::StableButNeutralDrift => "stable_but_neutral_drift",
+            RattleVerdict::Unstable => "unstable",
+            RattleVerdict::Undecided => "undecided",
+        }
+    }
+
+    /// Whether the orbit's shape attracts: stable, or stable apart from the neutral
+    /// drift family.
+    pub fn attracting(self) -> bool {
+        matches!(
+            self,
+            RattleVerdict::Stable | RattleVerdict::StableButNeutralDrift
+        )
+    }
 }
 
 /// A periodic-impact orbit.
@@ -46,29 +85,54 @@ pub struct Rattle {
     pub frequency: f64,
     /// Two impacts a period.
     pub impacts_per_second: f64,
+    /// Asymptotically stable ([`RattleVerdict::Stable`]); `false` for an orbit stable
+    /// only apart from its neutral drift family (see `verdict`).
     pub stable: bool,
-    /// Spectral radius of the half-period map's Jacobian (< 1: stable), without the
-    /// neutral drift mode when `drift_neutral`.
+    pub verdict: RattleVerdict,
+    /// The largest modulus of the half-period map's multipliers (eigenvalues of the
+    /// Jacobian of `-P`; the full period's are their squares), without the two neutral
+    /// ones when `drift_neutral`: the transverse multiplier then.
     pub max_multiplier: f64,
-    /// The torque stays saturated over the half period: the mean position is neutral
-    /// (a multiplier exactly 1, a drift nothing restores).
+    /// The half-period map's three multipliers `[re, im]`, by decreasing modulus. When
+    /// `drift_neutral`, the two neutral ones are the exact `-1` of the structure (their
+    /// finite-difference eigenvalues are a Jordan pair, split by the square root of the
+    /// differences' error: `neutral_defect` says how far the Jacobian is from the
+    /// structure) and the third is `trace + 2`. On the coupled arm ([`coupled_rattle`],
+    /// five multipliers): with `drift_neutral` the two neutral ones and the largest of the
+    /// quotient's three, else the spectral radius only (the other two NaN, null in JSON).
+    pub multipliers: [[f64; 2]; 3],
+    /// Error estimate of the multipliers: their change between central differences of
+    /// step 1e-5 and 1e-6 (relative to the state's scale).
+    pub multiplier_error: f64,
+    /// The torque stays saturated over the half period: the mean position and the common
+    /// velocity are neutral (a drift nothing restores).
     pub drift_neutral: bool,
+    /// When `drift_neutral`: the largest deviation of the Jacobian from the neutral
+    /// structure (`-e_q` and `-(0, 1, 1) - t e_q`, t the half period), relative; 0 else.
+    pub neutral_defect: f64,
     /// `(q0, v, v_m)` just after the impact on the `+h/2` wall.
     pub state: [f64; 3],
+    /// On the coupled arm ([`coupled_rattle`]): the other joint's `(q_o, w_o)` then.
+    pub other_state: Option<[f64; 2]>,
 }
 
 /// Motor position and velocity after `t` from `(qm, vm)` under `tau(s) = sat(u0 + u1 s)`.
 fn motor(j: &RattleJoint, tm: f64, u: (f64, f64), qm: f64, vm: f64, t: f64) -> (f64, f64) {
     let (u0, u1) = u;
-    let mut cuts = vec![0.0, t];
+    // The pieces' ends: 0, the (at most two) saturation crossings inside, t.
+    let mut cuts = [0.0, t, t, t];
+    let mut n = 1;
     if u1 != 0.0 {
         for lvl in [-tm, tm] {
             let s = (lvl - u0) / u1;
             if s > 0.0 && s < t {
-                cuts.push(s);
+                cuts[n] = s;
+                n += 1;
             }
         }
     }
+    cuts[n] = t;
+    let cuts = &mut cuts[..=n];
     cuts.sort_by(f64::total_cmp);
     let (mut q, mut v) = (qm, vm);
     for w in cuts.windows(2) {
@@ -85,6 +149,17 @@ fn motor(j: &RattleJoint, tm: f64, u: (f64, f64), qm: f64, vm: f64, t: f64) -> (
     (q, v)
 }
 
+/// The positive root `s` of `(a/2) s^2 + b s = d` (`a > 0`, `d >= 0`), in the form
+/// without cancellation.
+fn first_reach(a: f64, b: f64, d: f64) -> f64 {
+    let r = (b * b + 2.0 * a * d).sqrt();
+    if b > 0.0 {
+        2.0 * d / (b + r)
+    } else {
+        (r - b) / a
+    }
+}
+
 /// The half map `P`: `None` when the next impact is on the same wall, the sides do not
 /// separate (a contact phase), or no impact comes within `t_max`.
 fn half_map(j: &RattleJoint, c: &VscParams, x: [f64; 3], t_max: f64) -> Option<[f64; 3]> {
@@ -96,10 +171,18 @@ fn half_map(j: &RattleJoint, c: &VscParams, x: [f64; 3], t_max: f64) -> Option<[
     let u = (c.k * s0, c.k * s1);
     let qm0 = q0 + 0.5 * j.h;
     let gap = |t: f64| motor(j, c.tau_max, u, qm0, vm0, t).0 - (q0 + v * t);
-    let dt = (t_max / 4000.0).min(2e-4);
+    // Steps no longer than the gap needs to reach a wall at the largest relative
+    // acceleration `tau_max / J_M` (the link is free): no crossing is stepped over,
+    // and the crossing is then bisected.
+    let acc = c.tau_max / j.jm;
+    let floor = 1e-9 * t_max;
     let mut t = 0.0;
     while t < t_max {
-        let t1 = t + dt;
+        let (qm, vm) = motor(j, c.tau_max, u, qm0, vm0, t);
+        let (d, gd) = (qm - (q0 + v * t), vm - v);
+        let to_upper = first_reach(acc, gd, (0.5 * j.h - d).max(0.0));
+        let to_lower = first_reach(acc, -gd, (d + 0.5 * j.h).max(0.0));
+        let t1 = t + to_upper.min(to_lower).max(floor);
         let d1 = gap(t1);
         if d1 >= 0.5 * j.h {
             return None;
@@ -170,15 +253,16 @@ fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
     Some(x)
 }
 
-/// Jacobian of `f` at `x` by central differences, steps relative to `scale`.
+/// Jacobian of `f` at `x` by central differences, steps `rel * scale`.
 fn jacobian(
     f: &dyn Fn([f64; 3]) -> Option<[f64; 3]>,
     x: [f64; 3],
     scale: [f64; 3],
+    rel: f64,
 ) -> Option<[[f64; 3]; 3]> {
     let mut jac = [[0.0; 3]; 3];
     for k in 0..3 {
-        let hk = 1e-6 * scale[k];
+        let hk = rel * scale[k];
         let (mut xp, mut xm) = (x, x);
         xp[k] += hk;
         xm[k] -= hk;
@@ -190,31 +274,90 @@ fn jacobian(
     Some(jac)
 }
 
-/// Spectral radius of a 3x3 matrix by Gelfand's formula (normalized powers).
-fn spectral_radius(m: [[f64; 3]; 3]) -> f64 {
-    let mul = |a: [[f64; 3]; 3], b: [[f64; 3]; 3]| {
-        let mut c = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                c[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-            }
+/// The eigenvalues `[re, im]` of a real 3x3 matrix, by decreasing modulus: the real
+/// root of the characteristic cubic by bisection and Newton, the other two from the
+/// deflated quadratic.
+fn eigenvalues3(m: [[f64; 3]; 3]) -> [[f64; 2]; 3] {
+    let tr = m[0][0] + m[1][1] + m[2][2];
+    let minors = m[0][0] * m[1][1] - m[0][1] * m[1][0] + m[0][0] * m[2][2] - m[0][2] * m[2][0]
+        + m[1][1] * m[2][2]
+        - m[1][2] * m[2][1];
+    let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    // p(l) = l^3 - tr l^2 + minors l - det; every root within the bound b.
+    let p = |l: f64| ((l - tr) * l + minors) * l - det;
+    let b = 1.0 + tr.abs().max(minors.abs()).max(det.abs());
+    let (mut lo, mut hi) = (-b, b);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if p(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
         }
-        c
-    };
-    let norm = |a: &[[f64; 3]; 3]| a.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
-    let (mut p, mut log) = (m, 0.0);
-    let mut k = 1.0;
-    for _ in 0..8 {
-        p = mul(p, p);
-        k *= 2.0;
-        let n = norm(&p);
-        if !(n > 0.0 && n.is_finite()) {
-            return if n == 0.0 { 0.0 } else { f64::INFINITY };
-        }
-        log = 2.0 * log + n.ln();
-        p = p.map(|r| r.map(|v| v / n));
     }
-    (log / k).exp()
+    let mut r = 0.5 * (lo + hi);
+    for _ in 0..3 {
+        let dp = (3.0 * r - 2.0 * tr) * r + minors;
+        if dp != 0.0 {
+            r -= p(r) / dp;
+        }
+    }
+    // p(l) = (l - r)(l^2 + c1 l + c0).
+    let c1 = r - tr;
+    let c0 = if r.abs() > 1e-300 {
+        det / r
+    } else {
+        minors - r * c1
+    };
+    let disc = c1 * c1 - 4.0 * c0;
+    let mut out = if disc >= 0.0 {
+        let q = -0.5 * (c1 + disc.sqrt().copysign(c1));
+        let (l1, l2) = if q != 0.0 { (q, c0 / q) } else { (0.0, 0.0) };
+        [[r, 0.0], [l1, 0.0], [l2, 0.0]]
+    } else {
+        let (re, im) = (-0.5 * c1, 0.5 * (-disc).sqrt());
+        [[r, 0.0], [re, im], [re, -im]]
+    };
+    out.sort_by(|x, y| y[0].hypot(y[1]).total_cmp(&x[0].hypot(x[1])));
+    out
+}
+
+/// The multipliers of the half-period map at the orbit `x`: `(multipliers, error,
+/// transverse maximum modulus, neutral defect)`. `m_fine`, `m_coarse`: the Jacobians of
+/// `-P` by the two difference steps; `t_half`: the half period.
+fn multipliers(
+    m_fine: [[f64; 3]; 3],
+    m_coarse: [[f64; 3]; 3],
+    drift_neutral: bool,
+    t_half: f64,
+) -> ([[f64; 2]; 3], f64, f64, f64) {
+    let (ef, ec) = (eigenvalues3(m_fine), eigenvalues3(m_coarse));
+    if !drift_neutral {
+        let err = ef
+            .iter()
+            .zip(&ec)
+            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+            .fold(0.0, f64::max);
+        return (ef, err, ef[0][0].hypot(ef[0][1]), 0.0);
+    }
+    // The neutral family's invariant plane {e_q, w = (0, 1, 1)}: -P maps e_q to -e_q and
+    // w to -w - t e_q exactly, so the third eigenvalue is trace + 2.
+    let third = |m: &[[f64; 3]; 3]| m[0][0] + m[1][1] + m[2][2] + 2.0;
+    let (l3, err) = (third(&m_fine), (third(&m_fine) - third(&m_coarse)).abs());
+    let col = |m: &[[f64; 3]; 3], v: [f64; 3]| {
+        [0, 1, 2].map(|r| m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2])
+    };
+    let me = col(&m_fine, [1.0, 0.0, 0.0]);
+    let mw = col(&m_fine, [0.0, 1.0, 1.0]);
+    let defect = [me[0] + 1.0, me[1], me[2]]
+        .iter()
+        .chain(&[(mw[0] + t_half) / t_half, mw[1] + 1.0, mw[2] + 1.0])
+        .fold(0.0_f64, |a, v| a.max(v.abs()));
+    let mut all = [[-1.0, 0.0], [-1.0, 0.0], [l3, 0.0]];
+    all.sort_by(|x, y| y[0].abs().total_cmp(&x[0].abs()));
+    (all, err, l3.abs(), defect)
 }
 
 /// The symmetric one-impact-per-half-period orbits of `joint` under `vsc`, with link
@@ -269,40 +412,55 @@ fn newton(
             .hypot(r[1] / scale[1])
             .hypot(r[2] / scale[2]);
         if size < 1e-10 {
-            // -P's Jacobian: D(residual) - I.
-            let mut m = jacobian(f, x, scale)?;
-            for (i, row) in m.iter_mut().enumerate() {
-                row[i] -= 1.0;
-            }
+            // -P's Jacobian: I - D(residual), by two difference steps (their change is
+            // the error estimate).
+            let minus_p = |rel: f64| -> Option<[[f64; 3]; 3]> {
+                let mut m = jacobian(f, x, scale, rel)?.map(|r| r.map(|v| -v));
+                for (i, row) in m.iter_mut().enumerate() {
+                    row[i] += 1.0;
+                }
+                Some(m)
+            };
+            let (m_fine, m_coarse) = (minus_p(1e-6)?, minus_p(1e-5)?);
             // A torque saturated over the whole half period (no switch of the surface)
-            // leaves the flow invariant under a shift of both positions: -P's Jacobian
-            // has the exact eigenvalue -1 along e_q (a neutral drift of the mean, which
-            // nothing restores); the orbit's stability is that of the other two.
+            // leaves the flow invariant under a shift of both positions and under a
+            // common velocity of motor and link (the relative motion, the impact and
+            // the torque unchanged): -P has the exact eigenvalue -1 twice (a Jordan
+            // pair); the orbit's stability transverse to that family is the third.
             let drift_neutral = saturated_throughout(x);
-            let rho = if drift_neutral {
-                spectral_radius([
-                    [0.0, 0.0, 0.0],
-                    [0.0, m[1][1], m[1][2]],
-                    [0.0, m[2][1], m[2][2]],
-                ])
+            let (peak, v) = (-x[0], x[1]);
+            let t_half = 2.0 * peak / v;
+            let (mults, err, rho, defect) = multipliers(m_fine, m_coarse, drift_neutral, t_half);
+            let verdict = if rho < 1.0 - err {
+                if drift_neutral {
+                    RattleVerdict::StableButNeutralDrift
+                } else {
+                    RattleVerdict::Stable
+                }
+            } else if rho > 1.0 + err {
+                RattleVerdict::Unstable
             } else {
-                spectral_radius(m)
+                RattleVerdict::Undecided
             };
             // Triangle wave: the half period is the time the link takes from -A to +A.
-            let (peak, v) = (-x[0], x[1]);
             let frequency = std::f64::consts::PI * v / (2.0 * peak);
             return (peak > 0.0 && v > 0.0).then_some(Rattle {
                 amplitude: 8.0 * peak / (std::f64::consts::PI * std::f64::consts::PI),
                 peak,
                 frequency,
                 impacts_per_second: frequency / std::f64::consts::PI,
-                stable: rho < 1.0,
+                stable: verdict == RattleVerdict::Stable,
+                verdict,
                 max_multiplier: rho,
+                multipliers: mults,
+                multiplier_error: err,
                 drift_neutral,
+                neutral_defect: defect,
                 state: x,
+                other_state: None,
             });
         }
-        let jac = jacobian(f, x, scale)?;
+        let jac = jacobian(f, x, scale, 1e-6)?;
         let dx = solve3(jac, r)?;
         let mut step = 1.0;
         loop {
@@ -327,6 +485,385 @@ fn newton(
         }
     }
     None
+}
+
+/// The search box of the study and of the example: link peaks from 0.01 h to 5 h,
+/// frequencies from 1 to 400 rad/s.
+pub fn rattles_in_play(joint: &RattleJoint, vsc: &VscParams) -> Vec<Rattle> {
+    rattles(joint, vsc, (1e-2 * joint.h, 5.0 * joint.h), (1.0, 400.0))
+}
+
+/// The orbits of a joint whose link inertia depends on the frequency (the coupled arm's
+/// link seen through the coupling, `seen(w)`): the orbits with `joint.jl`, then, one
+/// fixed-point pass, with the inertia seen at the first orbit's frequency (at
+/// `w_default` when there is none). Returns the inertia used and the orbits.
+pub fn rattles_seen(
+    joint: &RattleJoint,
+    vsc: &VscParams,
+    seen: &dyn Fn(f64) -> f64,
+    w_default: f64,
+) -> (f64, Vec<Rattle>) {
+    let first = rattles_in_play(joint, vsc);
+    let w = first.first().map_or(w_default, |r| r.frequency);
+    let j = RattleJoint {
+        jl: seen(w),
+        ..*joint
+    };
+    (j.jl, rattles_in_play(&j, vsc))
+}
+
+/// The joint under test on the coupled arm (linearized at rest at the references 0, the
+/// velocity terms dropped): its link coupled to the other joint, rigid, under a FOM-VSC
+/// (the study's other loop). Between impacts the links obey
+/// `M [q_t'', q_o''] = [0, tau_o]`, `M = [[m_tt, m_to], [m_to, m_oo]]` (`m_oo` with the
+/// other joint's motor), so the link accelerates as the other loop answers the impacts'
+/// reaction; an impact's impulse acts on the motor and on the link coordinate (MODEL.md
+/// sec. 2), so on both links through `M^-1`.
+#[derive(Clone, Debug)]
+pub struct RattleArm {
+    pub jm: f64,
+    pub h: f64,
+    pub eps: f64,
+    pub m_tt: f64,
+    pub m_to: f64,
+    pub m_oo: f64,
+    /// The other joint's controller (first order).
+    pub other: VscParams,
+}
+
+impl RattleArm {
+    /// The arm `p` at rest at `q = 0` (MODEL.md sec. 1, `C2 = 1`), joint `joint` (0 or 1)
+    /// under test, the other joint rigid (its motor and gear on its diagonal) under
+    /// `other`.
+    pub fn from_robot(p: &RobotParams, joint: usize, eps: f64, other: VscParams) -> Self {
+        let l11 = (p.m1 + p.m2) * p.r1 * p.r1 + p.m2 * p.r2 * p.r2 + 2.0 * p.m2 * p.r1 * p.r2;
+        let l12 = p.m2 * p.r2 * p.r2 + p.m2 * p.r1 * p.r2;
+        let l22 = p.m2 * p.r2 * p.r2;
+        let (m_tt, m_oo) = if joint == 0 {
+            (l11, l22 + p.j2m + p.j2g)
+        } else {
+            (l22, l11 + p.j1m + p.j1g)
+        };
+        RattleArm {
+            jm: crate::plant::motor_inertia(p, joint),
+            h: p.joints[joint].h,
+            eps,
+            m_tt,
+            m_to: l12,
+            m_oo,
+            other,
+        }
+    }
+
+    /// The link inertia an impact sees, `1 / (M^-1)_tt`.
+    pub fn impact_inertia(&self) -> f64 {
+        1.0 / self.minv().0
+    }
+
+    fn minv(&self) -> (f64, f64, f64) {
+        let det = self.m_tt * self.m_oo - self.m_to * self.m_to;
+        (self.m_oo / det, -self.m_to / det, self.m_tt / det)
+    }
+
+    /// `d/dt [q_t, v_t, q_m, v_m, q_o, w_o]` and the torque of the joint under test.
+    fn rhs(&self, c: &VscParams, s: [f64; 6]) -> ([f64; 6], f64) {
+        let [qt, vt, _, vm, qo, wo] = s;
+        let (_, i_to, i_oo) = self.minv();
+        let o = &self.other;
+        let tau_o = (o.k * -(wo + o.c * qo)).clamp(-o.tau_max, o.tau_max);
+        let at = i_to * tau_o;
+        let sigma = match c.order {
+            SurfaceOrder::First => -(vt + c.c * qt),
+            SurfaceOrder::Second => {
+                -(at + 2.0 * c.xi * c.omega_n * vt + c.omega_n * c.omega_n * qt)
+            }
+        };
+        let tau = (c.k * sigma).clamp(-c.tau_max, c.tau_max);
+        ([vt, at, vm, tau / self.jm, wo, i_oo * tau_o], tau)
+    }
+
+    fn rk4(&self, c: &VscParams, s: [f64; 6], dt: f64) -> [f64; 6] {
+        let add = |a: [f64; 6], k: [f64; 6], f: f64| [0, 1, 2, 3, 4, 5].map(|i| a[i] + f * k[i]);
+        let k1 = self.rhs(c, s).0;
+        let k2 = self.rhs(c, add(s, k1, 0.5 * dt)).0;
+        let k3 = self.rhs(c, add(s, k2, 0.5 * dt)).0;
+        let k4 = self.rhs(c, add(s, k3, dt)).0;
+        [0, 1, 2, 3, 4, 5].map(|i| s[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    }
+
+    /// The half map from just after an impact on the `+h/2` wall, `x = (q_t, v_t, v_m,
+    /// q_o, w_o)`, to just after the next, on the `-h/2` wall, by RK4 steps of `dt`
+    /// (the crossing step shortened to the crossing): the state, the flight time, and
+    /// whether the torque stayed saturated with one sign.
+    fn half_map(
+        &self,
+        c: &VscParams,
+        x: [f64; 5],
+        dt: f64,
+        t_max: f64,
+    ) -> Option<([f64; 5], f64, bool)> {
+        let [qt, vt, vm, qo, wo] = x;
+        if vm - vt >= 0.0 {
+            return None;
+        }
+        let mut st = [qt, vt, qt + 0.5 * self.h, vm, qo, wo];
+        let tau0 = self.rhs(c, st).1;
+        let mut sat = tau0.abs() >= c.tau_max;
+        let gap = |s: &[f64; 6]| s[2] - s[0];
+        let mut t = 0.0;
+        while t < t_max {
+            let next = self.rk4(c, st, dt);
+            if gap(&next) >= 0.5 * self.h {
+                return None;
+            }
+            if gap(&next) <= -0.5 * self.h {
+                let (mut lo, mut hi) = (0.0, dt);
+                for _ in 0..60 {
+                    let m = 0.5 * (lo + hi);
+                    if gap(&self.rk4(c, st, m)) <= -0.5 * self.h {
+                        hi = m;
+                    } else {
+                        lo = m;
+                    }
+                }
+                let [qt, vt, _, vm, qo, wo] = self.rk4(c, st, hi);
+                let (i_tt, i_to, _) = self.minv();
+                let u = vm - vt;
+                let p = (1.0 + self.eps) * u / (1.0 / self.jm + i_tt);
+                return Some((
+                    [qt, vt + i_tt * p, vm - p / self.jm, qo, wo + i_to * p],
+                    t + hi,
+                    sat,
+                ));
+            }
+            st = next;
+            t += dt;
+            let tau = self.rhs(c, st).1;
+            sat &= tau.abs() >= c.tau_max && tau.signum() == tau0.signum();
+        }
+        None
+    }
+}
+
+/// The symmetric one-impact-per-half-period orbit of the joint under test on the
+/// coupled arm ([`RattleArm`]), by Newton on `P(x) = -x` in the five unknowns, seeded
+/// from `seed` (the free link's orbit: its `(q0, v, v_m)`, the other joint at rest).
+/// The flow by RK4 at `dt`; the multipliers as for the free link (two difference steps;
+/// with a torque saturated throughout, the mean position and the common velocity of the
+/// joint's motor and link are still neutral, the other joint's loop sees neither, and
+/// the stability is that of the quotient map, the largest of its three multipliers).
+/// `Rattle::multipliers` holds the three of largest modulus; `state` the joint's
+/// `(q0, v, v_m)`, `other_state` the other joint's `(q_o, w_o)`.
+pub fn coupled_rattle(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) -> Option<Rattle> {
+    let t_max = 3.0 * std::f64::consts::PI / seed.frequency;
+    let f = |x: [f64; 5]| -> Option<[f64; 5]> {
+        arm.half_map(vsc, x, dt, t_max)
+            .map(|(y, _, _)| [0, 1, 2, 3, 4].map(|i| y[i] + x[i]))
+    };
+    let [q0, v0, vm0] = seed.state;
+    let mut x = [q0, v0, vm0, 0.0, 0.0];
+    let scale = [
+        q0.abs(),
+        v0.abs(),
+        v0.abs().max(vm0.abs()),
+        q0.abs(),
+        v0.abs(),
+    ];
+    let norm = |r: &[f64; 5]| {
+        (0..5)
+            .map(|i| (r[i] / scale[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let jac = |x: [f64; 5], rel: f64| -> Option<[[f64; 5]; 5]> {
+        let mut j = [[0.0; 5]; 5];
+        for k in 0..5 {
+            let hk = rel * scale[k];
+            let (mut xp, mut xm) = (x, x);
+            xp[k] += hk;
+            xm[k] -= hk;
+            let (fp, fm) = (f(xp)?, f(xm)?);
+            for r in 0..5 {
+                j[r][k] = (fp[r] - fm[r]) / (2.0 * hk);
+            }
+        }
+        Some(j)
+    };
+    for _ in 0..40 {
+        let r = f(x)?;
+        let size = norm(&r);
+        if size < 1e-10 {
+            break;
+        }
+        let dx = solve_n(jac(x, 1e-6)?, r)?;
+        let mut step = 1.0;
+        loop {
+            let xn = [0, 1, 2, 3, 4].map(|i| x[i] - step * dx[i]);
+            if let Some(rn) = f(xn)
+                && norm(&rn) < size
+            {
+                x = xn;
+                break;
+            }
+            step *= 0.5;
+            if step < 1e-6 {
+                return None;
+            }
+        }
+    }
+    if norm(&f(x)?) >= 1e-8 {
+        return None;
+    }
+    let (_, t_half, drift_neutral) = arm.half_map(vsc, x, dt, t_max)?;
+    // -P's Jacobian: I - D(residual).
+    let minus_p = |rel: f64| -> Option<[[f64; 5]; 5]> {
+        let mut m = jac(x, rel)?.map(|r| r.map(|v| -v));
+        for (i, row) in m.iter_mut().enumerate() {
+            row[i] += 1.0;
+        }
+        Some(m)
+    };
+    let (mf, mc) = (minus_p(1e-6)?, minus_p(1e-5)?);
+    let (mults, err, rho, defect) = if drift_neutral {
+        // The quotient by {e_q, w = (0, 1, 1, 0, 0)}: in the basis (e_q, w, e_v, e_qo,
+        // e_wo) the coordinates of y are (y0, y2, y1 - y2, y3, y4).
+        let quotient = |m: &[[f64; 5]; 5]| {
+            let mut q = [[0.0; 3]; 3];
+            for (jc, col) in [1usize, 3, 4].iter().enumerate() {
+                let y: [f64; 5] = [0, 1, 2, 3, 4].map(|r| m[r][*col]);
+                q[0][jc] = y[1] - y[2];
+                q[1][jc] = y[3];
+                q[2][jc] = y[4];
+            }
+            q
+        };
+        let (ef, ec) = (eigenvalues3(quotient(&mf)), eigenvalues3(quotient(&mc)));
+        let err = ef
+            .iter()
+            .zip(&ec)
+            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+            .fold(0.0, f64::max);
+        let col =
+            |v: [f64; 5]| [0, 1, 2, 3, 4].map(|r| (0..5).map(|k| mf[r][k] * v[k]).sum::<f64>());
+        let me = col([1.0, 0.0, 0.0, 0.0, 0.0]);
+        let mw = col([0.0, 1.0, 1.0, 0.0, 0.0]);
+        let want_e = [-1.0, 0.0, 0.0, 0.0, 0.0];
+        let want_w = [-t_half, -1.0, -1.0, 0.0, 0.0];
+        let defect = (0..5)
+            .map(|i| {
+                (me[i] - want_e[i])
+                    .abs()
+                    .max((mw[i] - want_w[i]).abs() / if i == 0 { t_half } else { 1.0 })
+            })
+            .fold(0.0, f64::max);
+        let rho = ef[0][0].hypot(ef[0][1]);
+        let mut m3 = [[-1.0, 0.0], [-1.0, 0.0], ef[0]];
+        m3.sort_by(|a, b| b[0].hypot(b[1]).total_cmp(&a[0].hypot(a[1])));
+        (m3, err, rho, defect)
+    } else {
+        let (rf, rc) = (spectral_radius_n(mf), spectral_radius_n(mc));
+        (
+            [[rf, 0.0], [f64::NAN, 0.0], [f64::NAN, 0.0]],
+            (rf - rc).abs(),
+            rf,
+            0.0,
+        )
+    };
+    let verdict = if rho < 1.0 - err {
+        if drift_neutral {
+            RattleVerdict::StableButNeutralDrift
+        } else {
+            RattleVerdict::Stable
+        }
+    } else if rho > 1.0 + err {
+        RattleVerdict::Unstable
+    } else {
+        RattleVerdict::Undecided
+    };
+    let peak = -x[0];
+    let frequency = std::f64::consts::PI / t_half;
+    // The link's motion is no longer a triangle wave: its fundamental over the period
+    // (the half period's flight sampled, the second half by the symmetry).
+    let amplitude = {
+        let n = 400;
+        let h = t_half / n as f64;
+        let mut st = [x[0], x[1], x[0] + 0.5 * arm.h, x[2], x[3], x[4]];
+        let (mut a, mut b) = (0.0, 0.0);
+        for k in 0..n {
+            let t = (k as f64 + 0.5) * h;
+            let mid = arm.rk4(vsc, st, 0.5 * h);
+            // the second half period is -q(t - T/2): the same contribution to the
+            // odd harmonics
+            a += 2.0 * mid[0] * (frequency * t).cos() * h;
+            b += 2.0 * mid[0] * (frequency * t).sin() * h;
+            st = arm.rk4(vsc, st, h);
+        }
+        let period = 2.0 * t_half;
+        2.0 / period * a.hypot(b)
+    };
+    (peak > 0.0 && x[1] > 0.0).then_some(Rattle {
+        amplitude,
+        peak,
+        frequency,
+        impacts_per_second: frequency / std::f64::consts::PI,
+        stable: verdict == RattleVerdict::Stable,
+        verdict,
+        max_multiplier: rho,
+        multipliers: mults,
+        multiplier_error: err,
+        drift_neutral,
+        neutral_defect: defect,
+        state: [x[0], x[1], x[2]],
+        other_state: Some([x[3], x[4]]),
+    })
+}
+
+/// Gaussian elimination with partial pivoting.
+fn solve_n<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
+    for col in 0..N {
+        let piv = (col..N).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[piv][col] == 0.0 || !a[piv][col].is_finite() {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        let pivot_row = a[col];
+        for r in col + 1..N {
+            let f = a[r][col] / pivot_row[col];
+            for (v, p) in a[r].iter_mut().zip(&pivot_row).skip(col) {
+                *v -= f * p;
+            }
+            b[r] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; N];
+    for r in (0..N).rev() {
+        let s: f64 = (r + 1..N).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    Some(x)
+}
+
+/// Spectral radius by Gelfand's formula, `|A^k|^(1/k)` with `k = 2^50` by normalized
+/// squarings (the bias `ln(cond) / k` of fewer squarings is 1e-3 at `k = 2^10`).
+fn spectral_radius_n<const N: usize>(m: [[f64; N]; N]) -> f64 {
+    let (mut p, mut log, mut k) = (m, 0.0, 1.0);
+    for _ in 0..50 {
+        let mut c = [[0.0; N]; N];
+        for i in 0..N {
+            for j in 0..N {
+                c[i][j] = (0..N).map(|l| p[i][l] * p[l][j]).sum();
+            }
+        }
+        k *= 2.0;
+        let n = c.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
+        if !(n > 0.0 && n.is_finite()) {
+            return if n == 0.0 { 0.0 } else { f64::INFINITY };
+        }
+        log = 2.0 * log + n.ln();
+        p = c.map(|r| r.map(|v| v / n));
+    }
+    (log / k).exp()
 }
 
 #[cfg(test)]
@@ -400,5 +937,252 @@ mod tests {
         let found = rattles(&j, &c, (1e-2 * j.h, 5.0 * j.h), (1.0, 400.0));
         assert!(!found.is_empty());
         assert!(found.iter().all(|r| r.drift_neutral));
+    }
+
+    fn som() -> VscParams {
+        VscParams {
+            order: SurfaceOrder::Second,
+            ..VscParams::default()
+        }
+    }
+
+    /// The saturated SOM rattle by hand: under a constant torque `T = tau_max` the gap
+    /// `u t + T t^2 / (2 J_M) = -h` closes in `t`, the impact reverses `u + T t / J_M`
+    /// by `eps`, and the symmetric orbit (`P = -P(0) - T t / 2` of the momentum, `u' =
+    /// -u`) has `t^2 = 2 h J_M (1 - eps) / (T (1 + eps))`, whatever the link inertia;
+    /// the impacts are where the centre of mass is at 0, so the link's peak is `h J_M /
+    /// (2 (J_M + J_L))`. Transverse to the neutral family (the relative velocity
+    /// `u`), `du'/du = -eps u / u_impact = -eps^2`: `-P`'s third multiplier is `eps^2`.
+    #[test]
+    fn saturated_som_rattle_matches_the_closed_form() {
+        for (jl, eps) in [(4.0, 0.8), (4.0, 0.5), (10.75, 0.95), (0.854, 0.8)] {
+            let j = RattleJoint {
+                jm: 5.0,
+                jl,
+                h: 0.018,
+                eps,
+            };
+            let c = som();
+            let found = rattles_in_play(&j, &c);
+            let r = found.first().expect("a SOM rattle");
+            let t = (2.0 * j.h * j.jm * (1.0 - eps) / (c.tau_max * (1.0 + eps))).sqrt();
+            let w = std::f64::consts::PI / t;
+            assert!(
+                (r.frequency / w - 1.0).abs() < 1e-6,
+                "{} vs {w}",
+                r.frequency
+            );
+            let peak = j.h * j.jm / (2.0 * (j.jm + j.jl));
+            assert!((r.peak / peak - 1.0).abs() < 1e-6, "{} vs {peak}", r.peak);
+            assert!(r.drift_neutral);
+            assert_eq!(r.verdict, RattleVerdict::StableButNeutralDrift);
+            assert!(!r.stable);
+            // The multiplier, its error estimate, and the neutral structure of the
+            // finite-difference Jacobian.
+            assert!(r.multiplier_error < 1e-5, "{}", r.multiplier_error);
+            assert!(
+                (r.max_multiplier - eps * eps).abs() < 1e-5,
+                "{} vs eps^2 {}",
+                r.max_multiplier,
+                eps * eps
+            );
+            assert!(r.neutral_defect < 1e-5, "{}", r.neutral_defect);
+        }
+    }
+
+    /// The common velocity of motor and link is neutral in a direct simulation (the
+    /// stepped joint, independent of the exact flow): a kick of the motor's velocity
+    /// leaves the link's mean velocity at the kick's share of the momentum, period after
+    /// period (the mean drifts, nothing restores it), while the cycle's shape returns.
+    #[test]
+    fn som_rattle_common_velocity_is_neutral_in_the_stepped_joint() {
+        let j = RattleJoint {
+            jm: 5.0,
+            jl: 4.0,
+            h: 0.018,
+            eps: 0.8,
+        };
+        let c = som();
+        let r = *rattles_in_play(&j, &c).first().expect("a SOM rattle");
+        let dv = 2e-3 * r.state[1];
+        let kicked = Rattle {
+            state: [r.state[0], r.state[1], r.state[2] + dv],
+            ..r
+        };
+        let period = 2.0 * std::f64::consts::PI / r.frequency;
+        // Over the k-th period, less the stepped orbit's own drift.
+        let mean_v = |k: f64| {
+            let drift = |r: &Rattle| {
+                step_for(&j, &c, r, k * period).0 - step_for(&j, &c, r, (k - 1.0) * period).0
+            };
+            (drift(&kicked) - drift(&r)) / period
+        };
+        let (v10, v20) = (mean_v(10.0), mean_v(20.0));
+        // The kick's momentum share, less what the decaying transient of the relative
+        // velocity moves (the flight times, so the torque's impulses, change with it).
+        let share = j.jm * dv / (j.jm + j.jl);
+        assert!(
+            v20 > 0.5 * share && v20 < 1.5 * share,
+            "mean link velocity {v20} vs the momentum share {share}"
+        );
+        assert!(
+            (v20 / v10 - 1.0).abs() < 0.02,
+            "{v10} then {v20}: not neutral"
+        );
+        // The FOM orbit is asymptotically stable: the same kick dies out.
+        let f = VscParams::default();
+        let rf = *rattles_in_play(&j, &f)
+            .iter()
+            .find(|r| r.stable)
+            .expect("a stable FOM rattle");
+        assert!(!rf.drift_neutral && rf.verdict == RattleVerdict::Stable);
+        let kicked = Rattle {
+            state: [rf.state[0], rf.state[1], rf.state[2] + 2e-3 * rf.state[1]],
+            ..rf
+        };
+        let pf = 2.0 * std::f64::consts::PI / rf.frequency;
+        let (q, _) = step_for(&j, &f, &kicked, 30.0 * pf);
+        let (q29, _) = step_for(&j, &f, &kicked, 29.0 * pf);
+        assert!(
+            ((q - q29) / pf).abs() < 0.05 * j.jm * 2e-3 * rf.state[1] / (j.jm + j.jl),
+            "FOM mean velocity {}",
+            (q - q29) / pf
+        );
+    }
+
+    /// The stepped joint (as [`step_period`]) from `r.state` over `t`: `(q, v)`.
+    fn step_for(j: &RattleJoint, c: &VscParams, r: &Rattle, t: f64) -> (f64, f64) {
+        let [q0, v0, vm0] = r.state;
+        let (mut q, mut v, mut qm, mut vm) = (q0, v0, q0 + 0.5 * j.h, vm0);
+        let dt = 1e-6;
+        for _ in 0..(t / dt).round() as usize {
+            let (s0, _) = surface(c, [q, v, vm]);
+            let tau = (c.k * s0).clamp(-c.tau_max, c.tau_max);
+            vm += tau / j.jm * dt;
+            qm += vm * dt;
+            q += v * dt;
+            let d = qm - q;
+            if d.abs() >= 0.5 * j.h && (vm - v) * d > 0.0 {
+                let (p, rel) = (j.jm * vm + j.jl * v, vm - v);
+                vm = (p - j.jl * j.eps * rel) / (j.jm + j.jl);
+                v = vm + j.eps * rel;
+            }
+        }
+        (q, v)
+    }
+
+    /// The coupled-arm orbit (RK4 flow, numerical fundamental) without coupling is the
+    /// free link's (exact piecewise-polynomial flow, triangle wave): two implementations
+    /// of the same orbit, its multipliers included.
+    #[test]
+    fn uncoupled_arm_rattle_is_the_free_link_rattle() {
+        for c in [VscParams::default(), som()] {
+            let j = RattleJoint {
+                jm: 5.0,
+                jl: 4.0,
+                h: 0.018,
+                eps: 0.8,
+            };
+            let arm = RattleArm {
+                jm: j.jm,
+                h: j.h,
+                eps: j.eps,
+                m_tt: j.jl,
+                m_to: 0.0,
+                m_oo: 15.75,
+                other: VscParams::default(),
+            };
+            let free = rattles_in_play(&j, &c);
+            let r = free
+                .iter()
+                .find(|r| r.verdict.attracting())
+                .expect("an orbit");
+            let a = coupled_rattle(&arm, &c, r, 1e-5).expect("the coupled-arm orbit");
+            assert!(
+                (a.frequency / r.frequency - 1.0).abs() < 1e-6,
+                "{a:?} vs {r:?}"
+            );
+            assert!((a.peak / r.peak - 1.0).abs() < 1e-6, "{a:?} vs {r:?}");
+            assert!(
+                (a.amplitude / r.amplitude - 1.0).abs() < 1e-4,
+                "{a:?} vs {r:?}"
+            );
+            assert_eq!(a.verdict, r.verdict);
+            assert_eq!(a.drift_neutral, r.drift_neutral);
+            // The other joint stays at rest; its multipliers join the free link's: its
+            // linear loop `m_oo q'' = -K (q' + c q)`, underdamped, decays by
+            // `exp(-K t / (2 m_oo))` over the half period `t`.
+            let [qo, wo] = a.other_state.unwrap();
+            assert!(qo.abs() < 1e-9 && wo.abs() < 1e-9, "{qo} {wo}");
+            let o = &arm.other;
+            assert!(o.k * o.k < 4.0 * arm.m_oo * o.k * o.c);
+            let t_half = std::f64::consts::PI / r.frequency;
+            let other = (-o.k * t_half / (2.0 * arm.m_oo)).exp();
+            let want = r.max_multiplier.max(other);
+            assert!(
+                (a.max_multiplier - want).abs() < 1e-4,
+                "{} vs {want} (free link {}, other joint {other})",
+                a.max_multiplier,
+                r.max_multiplier
+            );
+        }
+    }
+
+    /// The coupled-arm orbit is a periodic orbit of the same arm stepped directly
+    /// (semi-implicit Euler at 1 us, the impact applied at the step the gap is crossed).
+    #[test]
+    fn coupled_arm_rattle_is_a_periodic_orbit_of_the_stepped_arm() {
+        let arm = RattleArm::from_robot(&RobotParams::default(), 1, 0.8, VscParams::default());
+        let c = som();
+        let j = RattleJoint {
+            jm: arm.jm,
+            jl: arm.impact_inertia(),
+            h: arm.h,
+            eps: arm.eps,
+        };
+        let seed = *rattles_in_play(&j, &c).first().expect("a free-link orbit");
+        let r = coupled_rattle(&arm, &c, &seed, 1e-5).expect("the coupled-arm orbit");
+        // It differs from the free link's: the link accelerates between impacts.
+        assert!(
+            r.frequency < 0.95 * seed.frequency,
+            "{} vs {}",
+            r.frequency,
+            seed.frequency
+        );
+        let (i_tt, i_to, i_oo) = arm.minv();
+        let [q0, v0, vm0] = r.state;
+        let [qo0, wo0] = r.other_state.unwrap();
+        let (mut qt, mut vt, mut qm, mut vm, mut qo, mut wo) =
+            (q0, v0, q0 + 0.5 * arm.h, vm0, qo0, wo0);
+        let dt = 1e-6;
+        let n = ((2.0 * std::f64::consts::PI / r.frequency + 1e-4) / dt).round() as usize;
+        for _ in 0..n {
+            let o = &arm.other;
+            let tau_o = (o.k * -(wo + o.c * qo)).clamp(-o.tau_max, o.tau_max);
+            let at = i_to * tau_o;
+            let sigma = -(at + 2.0 * c.xi * c.omega_n * vt + c.omega_n * c.omega_n * qt);
+            let tau = (c.k * sigma).clamp(-c.tau_max, c.tau_max);
+            vm += tau / arm.jm * dt;
+            vt += at * dt;
+            wo += i_oo * tau_o * dt;
+            qm += vm * dt;
+            qt += vt * dt;
+            qo += wo * dt;
+            let d = qm - qt;
+            if d.abs() >= 0.5 * arm.h && (vm - vt) * d > 0.0 {
+                let p = (1.0 + arm.eps) * (vm - vt) / (1.0 / arm.jm + i_tt);
+                vm -= p / arm.jm;
+                vt += i_tt * p;
+                wo += i_to * p;
+            }
+        }
+        // 0.1 ms after the period's closing impact: nearly the state after it.
+        let scale = v0.abs();
+        assert!((vt - v0).abs() < 5e-3 * scale, "link velocity {vt} vs {v0}");
+        assert!((wo - wo0).abs() < 5e-3 * scale, "other joint {wo} vs {wo0}");
+        assert!(
+            (qt - (q0 + v0 * 1e-4)).abs() < 5e-3 * r.peak,
+            "link {qt} vs {q0}"
+        );
     }
 }
