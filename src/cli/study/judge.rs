@@ -123,8 +123,10 @@ pub(super) fn compare_rattle(cycles: &[Rattle], sim: &Simulation, coupled: bool)
 
 /// Which prediction a case is judged on, and why: the rattle orbit when the case has one
 /// and the DF (`df`, the one that applies: `df_kind` "coupled" or "decoupled") has no
-/// stable cycle inside the play (amplitude below h/2: the DF's cycles inside the play are
-/// judged as the DF's); the DF else.
+/// stable cycle inside the play (amplitude below h/2) from a periodic forced response
+/// (the DF's cycles inside the play are judged as the DF's where its describing function
+/// is one of a periodic motion; a long-window average of a non-periodic response, its
+/// own flag `plant_periodic`, is not); the DF else.
 pub(super) fn judged_on(
     case: &Case,
     df: &[Prediction],
@@ -150,7 +152,8 @@ pub(super) fn judged_on(
         );
     };
     let half = 0.5 * r.model.play;
-    if let Some(p) = df.iter().find(|p| p.stable && p.amplitude < half) {
+    let inside = |p: &&Prediction| p.stable && p.amplitude < half;
+    if let Some(p) = df.iter().filter(inside).find(|p| p.plant_periodic) {
         return (
             df_kind,
             format!(
@@ -167,12 +170,19 @@ pub(super) fn judged_on(
             ),
         );
     }
+    let df_inside = match df.iter().find(inside) {
+        Some(p) => format!(
+            "the DF's stable cycle inside the play (a = {:.3e} rad) is from a non-periodic forced \
+             response (a long-window average, not the DF of a periodic motion)",
+            p.amplitude
+        ),
+        None => format!("the DF has no stable cycle inside the play (h/2 = {half:.3e} rad)"),
+    };
     (
         "rattle",
         format!(
-            "the rattle orbit: the DF has no stable cycle inside the play (h/2 = {half:.3e} rad), where \
-             under a sinusoidal torque the link rests or moves by at least 0.3 h; the periodic-impact \
-             orbit is the cycle inside the play ({})",
+            "the rattle orbit: {df_inside}, where under a sinusoidal torque the link rests or moves \
+             by at least 0.3 h; the periodic-impact orbit is the cycle inside the play ({})",
             if r.model.link_inertia_from == "decoupled" {
                 format!("the free link, {:.3} kg m^2", r.model.link_inertia)
             } else {
@@ -226,9 +236,10 @@ mod tests {
     }
 
     /// The rattle orbit is judged only where the DF has no stable cycle inside the play
+    /// from a periodic forced response
     /// (h/2 = 9e-3 rad by default); outside backlash, or without the model, the DF.
     #[test]
-    fn judged_on_the_rattle_only_without_a_df_cycle_inside_the_play() {
+    fn judged_on_the_rattle_only_without_a_periodic_df_cycle_inside_the_play() {
         let c = case(Plant::Backlash { eps: 0.8 });
         let r = predict_rattle_case(&c).expect("the rattle model applies");
         assert!(!r.cycles.is_empty());
@@ -239,6 +250,14 @@ mod tests {
         assert_eq!(on(&[df_cycle(2e-2, true)]), "rattle");
         // a stable DF cycle inside the play: the DF
         assert_eq!(on(&[df_cycle(5e-3, true)]), "decoupled");
+        // ... unless its forced response is not periodic (the DF's own flag)
+        let averaged = Prediction {
+            plant_periodic: false,
+            ..df_cycle(5e-3, true)
+        };
+        assert_eq!(on(&[averaged.clone()]), "rattle");
+        let (_, why) = judged_on(&c, &[averaged], "decoupled", Some(&r), None);
+        assert!(why.contains("non-periodic forced response"), "{why}");
         // no rattle model (eps = 0): the DF, with the model's reason
         let c0 = case(Plant::Backlash { eps: 0.0 });
         let why = predict_rattle_case(&c0).expect_err("eps = 0 is outside the model");
