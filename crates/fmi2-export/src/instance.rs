@@ -136,6 +136,9 @@ pub mod allowed {
         EventMode,
         ContinuousTimeMode,
     ];
+    /// fmi2SetInteger, fmi2SetBoolean, fmi2SetString: as fmi2SetReal, but not in
+    /// continuous-time mode (sec. 3.2.3: only Reals, continuous inputs, change there).
+    pub const SET_DISCRETE: &[Phase] = &[Instantiated, InitializationMode, StepComplete, EventMode];
     pub const FMU_STATE: &[Phase] = RESET;
     pub const DO_STEP: &[Phase] = &[StepComplete];
     pub const STATUS: &[Phase] = &[StepComplete, StepFailed, Terminated];
@@ -679,6 +682,20 @@ impl<M: Model> Instance<M> {
                 FmiError::error(format!("{function}: {message}; the old values are kept"))
             }
         })
+    }
+
+    /// fmi2SetInteger, fmi2SetBoolean, fmi2SetString: [`set`](Self::set) in the states
+    /// where the standard allows them (not continuous-time mode, where even an empty call
+    /// is out of sequence).
+    pub fn set_discrete<T>(
+        &mut self,
+        function: &str,
+        vrs: &[u32],
+        values: &[T],
+        typed: impl Fn(&T) -> Typed,
+    ) -> FmiResult<()> {
+        self.require(function, allowed::SET_DISCRETE)?;
+        self.set(function, vrs, values, typed)
     }
 
     /// The body of [`set`](Self::set) once the call is legal in the current state, with

@@ -80,6 +80,14 @@ pub fn callbacks() -> Box<sys::fmi2CallbackFunctions> {
 pub fn instantiate<M: Model>(
     tag: &str,
 ) -> (sys::fmi2Component, String, Box<sys::fmi2CallbackFunctions>) {
+    instantiate_as::<M>(tag, sys::fmi2Type_fmi2CoSimulation)
+}
+
+/// [`instantiate`] for the interface `fmu_type` (fmi2ModelExchange or fmi2CoSimulation).
+pub fn instantiate_as<M: Model>(
+    tag: &str,
+    fmu_type: sys::fmi2Type,
+) -> (sys::fmi2Component, String, Box<sys::fmi2CallbackFunctions>) {
     let cb = callbacks();
     let name = format!(
         "{}-{tag}-{}",
@@ -89,7 +97,15 @@ pub fn instantiate<M: Model>(
     let n = CString::new(name.clone()).unwrap();
     let guid = CString::new(fmi2_export::description::guid::<M>()).unwrap();
     let c = unsafe {
-        abi::instantiate::<M>(n.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &*cb, 0, 0)
+        abi::instantiate::<M>(
+            n.as_ptr(),
+            fmu_type,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &*cb,
+            0,
+            0,
+        )
     };
     assert!(!c.is_null(), "instantiate failed: {:?}", take_logs(&name));
     (c, name, cb)

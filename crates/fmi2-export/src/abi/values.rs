@@ -151,7 +151,7 @@ pub unsafe extern "C" fn set_integer<M: Model>(
     const F: &str = "fmi2SetInteger";
     unsafe {
         set_values::<M, _>(c, F, vr, nvr, value, |comp, vrs, vals| {
-            comp.inst.set(F, vrs, vals, |&x| Typed::Integer(x))
+            comp.inst.set_discrete(F, vrs, vals, |&x| Typed::Integer(x))
         })
     }
 }
@@ -165,7 +165,8 @@ pub unsafe extern "C" fn set_boolean<M: Model>(
     const F: &str = "fmi2SetBoolean";
     unsafe {
         set_values::<M, _>(c, F, vr, nvr, value, |comp, vrs, vals| {
-            comp.inst.set(F, vrs, vals, |&x| Typed::Boolean(x != 0))
+            comp.inst
+                .set_discrete(F, vrs, vals, |&x| Typed::Boolean(x != 0))
         })
     }
 }
@@ -187,7 +188,7 @@ pub unsafe extern "C" fn set_string<M: Model>(
                     })
                 })
                 .collect::<FmiResult<Vec<_>>>()?;
-            comp.inst.set(F, vrs, &strings, Typed::clone)
+            comp.inst.set_discrete(F, vrs, &strings, Typed::clone)
         })
     }
 }
