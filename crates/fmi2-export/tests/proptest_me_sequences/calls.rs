@@ -251,7 +251,11 @@ impl<M: Spec> Harness<M> {
             Op::CompletedIntegratorStep => Ok(self.completed_integrator_step()?.0),
             Op::Integrate { steps, h: p } => {
                 let h = [1e-3, 1e-3, 5e-3, 5e-3, 5e-3, 1e-2, 2e-4, 2e-2][(p.sel % 8) as usize];
-                self.integrate(*steps, h, p.raw > 0.5)
+                let scenario = Pick {
+                    sel: p.sel.wrapping_mul(7).wrapping_add(*steps),
+                    raw: p.raw,
+                };
+                self.integrate(*steps, h, p.raw > 0.5, scenario)
             }
             Op::Directional {
                 unknowns,

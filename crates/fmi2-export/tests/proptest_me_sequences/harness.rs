@@ -476,11 +476,20 @@ impl<M: Spec> Harness<M> {
 
     /// `steps` explicit Euler steps of size `h`, with the master's event handling: a
     /// sign change of an indicator over the step, or enterEventMode from
-    /// fmi2CompletedIntegratorStep, runs the event iteration.
-    pub(super) fn integrate(&mut self, steps: u8, h: f64, retry: bool) -> R<Obs> {
+    /// fmi2CompletedIntegratorStep, runs the event iteration; `retry`: each step is
+    /// first gone back once. An instance not yet initialized is initialized first, in
+    /// `scenario`.
+    pub(super) fn integrate(&mut self, steps: u8, h: f64, retry: bool, scenario: Pick) -> R<Obs> {
         let mut obs = Vec::new();
+        // a master initializes first (after a reset, say) and finishes the event iteration
+        if self.r.s == Instantiated {
+            obs.extend(self.apply(&Op::Scenario(scenario))?.1);
+            obs.extend(self.apply(&Op::EnterInit)?.1);
+        }
+        if self.r.s == InitializationMode {
+            obs.extend(self.apply(&Op::ExitInit)?.1);
+        }
         if self.r.s == EventMode {
-            // a master finishes the event iteration first
             self.event_iteration(&mut obs, false)?;
         }
         for _ in 0..steps {
