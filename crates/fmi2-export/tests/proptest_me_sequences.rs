@@ -502,6 +502,16 @@ fn start_value(p: Pick) -> f64 {
     }
 }
 
+/// No stopTime, one shortly after `start`, or an invalid one (before it, NaN).
+fn stop_value(start: f64, p: Pick) -> Option<f64> {
+    match (p.sel / 16) % 8 {
+        0..=3 => None,
+        4..=5 => Some(start + 0.01),
+        6 => Some(start - 1.0),
+        _ => Some(f64::NAN),
+    }
+}
+
 /// An array length for a call that expects `n`: right, one more, one fewer.
 fn size(n: usize, sel: u8) -> usize {
     match sel % 6 {

@@ -147,9 +147,15 @@ impl<M: Spec> Harness<M> {
             ),
             Op::Setup(p) => {
                 let start = start_value(*p);
-                let ok = legal(Call::SetupExperiment, s) && start.is_finite();
+                // a stopTime (which fmi2SetTime does not check: integrators evaluate past
+                // it), sometimes an invalid one
+                let stop = stop_value(start, *p);
+                let ok = legal(Call::SetupExperiment, s)
+                    && start.is_finite()
+                    && stop.is_none_or(|t| t.is_finite() && t >= start);
+                let (defined, stop) = (i32::from(stop.is_some()), stop.unwrap_or(0.0));
                 let r = self.simple("SetupExperiment", ok, || unsafe {
-                    abi::setup_experiment::<M>(c, 0, 0.0, start, 0, 0.0)
+                    abi::setup_experiment::<M>(c, 0, 0.0, start, defined, stop)
                 })?;
                 if ok {
                     (self.r.start, self.r.time, self.r.floor) = (start, start, start);
@@ -206,14 +212,32 @@ impl<M: Spec> Harness<M> {
                 // every value the sequences set is valid: initialization succeeds
                 let ok = legal(Call::ExitInitializationMode, s);
                 let x = if ok { self.states_now()? } else { None };
+                let z = if ok {
+                    self.read(Getter::Indicators)?
+                } else {
+                    None
+                };
                 let r = self.simple("ExitInitializationMode", ok, || unsafe {
                     abi::exit_initialization_mode::<M>(c)
                 })?;
                 if ok {
                     self.r.s = EventMode;
                     (self.r.time, self.r.floor) = (self.r.start, self.r.start);
-                    // the initial states read in initialization mode are the ones it ends with
+                    // the initial states and indicators read in initialization mode are the
+                    // ones it ends with
                     self.same_states("ExitInitializationMode", x)?;
+                    let z1 = self.read(Getter::Indicators)?;
+                    if z.is_some()
+                        && z1
+                            .as_deref()
+                            .map(bits)
+                            .zip(z.as_deref().map(bits))
+                            .is_some_and(|(a, b)| a.ne(b))
+                    {
+                        return Err(format!(
+                            "ExitInitializationMode: indicators {z:?} -> {z1:?}"
+                        ));
+                    }
                 }
                 Ok(r)
             }
