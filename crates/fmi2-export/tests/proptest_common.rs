@@ -12,6 +12,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 pub use fmi_sys::fmi2 as sys;
 use fmi2_export::{Model, abi};
+use proptest::prelude::*;
 
 pub const OK: u32 = sys::fmi2Status_fmi2OK;
 pub const DISCARD: u32 = sys::fmi2Status_fmi2Discard;
@@ -284,5 +285,56 @@ pub fn within<T: Send + 'static>(
         Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
             panic!("{what}: did not return within {secs} s")
         }
+    }
+}
+
+/// A value chosen for a variable: `sel` picks a class (start value, moderate
+/// perturbation, bounds, zero, negative, huge, out of range, NaN, inf...), `raw` in
+/// [-1, 1] perturbs.
+#[derive(Clone, Copy, Debug)]
+pub struct Pick {
+    pub sel: u8,
+    pub raw: f64,
+}
+
+pub fn pick() -> impl Strategy<Value = Pick> {
+    (any::<u8>(), -1.0f64..1.0).prop_map(|(sel, raw)| Pick { sel, raw })
+}
+
+/// Value references: mostly valid ones, sometimes one past the end or u32::MAX.
+pub fn vrs(n: u32) -> impl Strategy<Value = Vec<u32>> {
+    prop::collection::vec(
+        prop_oneof![10 => 0..n, 1 => Just(n), 1 => Just(u32::MAX)],
+        0..4,
+    )
+}
+
+/// Value references (as [`vrs`]) with a value pick each.
+pub fn assignments(n: u32) -> impl Strategy<Value = Vec<(u32, Pick)>> {
+    prop::collection::vec(
+        (
+            prop_oneof![12 => 0..n, 1 => Just(n), 1 => Just(u32::MAX)],
+            pick(),
+        ),
+        0..4,
+    )
+}
+
+/// The number of variables of `M` (value references `0..n`).
+pub fn n_vars<M: Model>() -> u32 {
+    M::variables().len() as u32
+}
+
+/// `cases` random sequences (`PROPTEST_CASES` overrides), shrinking bounded; failures
+/// are turned into explicit regression tests, not files.
+pub fn config(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(cases),
+        max_shrink_iters: 2000,
+        failure_persistence: None,
+        ..ProptestConfig::default()
     }
 }

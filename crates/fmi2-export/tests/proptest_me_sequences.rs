@@ -47,7 +47,7 @@ use proptest::prelude::*;
 
 mod proptest_common;
 
-use proptest_common::take_logs;
+use proptest_common::{Pick, assignments, config, n_vars, pick, take_logs, vrs};
 
 const OK: u32 = sys::fmi2Status_fmi2OK;
 const ERROR: u32 = sys::fmi2Status_fmi2Error;
@@ -270,13 +270,6 @@ impl RefState {
 
 // --------------------------------------------------------------------- operations
 
-/// A choice among classes of values (`sel`) perturbed by `raw` in [-1, 1].
-#[derive(Clone, Copy, Debug)]
-struct Pick {
-    sel: u8,
-    raw: f64,
-}
-
 #[derive(Clone, Debug)]
 enum Op {
     SetDebugLogging(bool),
@@ -336,27 +329,6 @@ enum Op {
     CsOnly(u8),
     /// A NULL array or result pointer on one of the Model Exchange calls.
     NullArray(u8),
-}
-
-fn pick() -> impl Strategy<Value = Pick> {
-    (any::<u8>(), -1.0f64..1.0).prop_map(|(sel, raw)| Pick { sel, raw })
-}
-
-fn vrs(n: u32) -> impl Strategy<Value = Vec<u32>> {
-    prop::collection::vec(
-        prop_oneof![10 => 0..n, 1 => Just(n), 1 => Just(u32::MAX)],
-        0..4,
-    )
-}
-
-fn assignments(n: u32) -> impl Strategy<Value = Vec<(u32, Pick)>> {
-    prop::collection::vec(
-        (
-            prop_oneof![12 => 0..n, 1 => Just(n), 1 => Just(u32::MAX)],
-            pick(),
-        ),
-        0..4,
-    )
 }
 
 fn op(n: u32) -> impl Strategy<Value = Op> {
@@ -535,23 +507,6 @@ mod other_interface;
 mod regressions;
 
 use harness::run;
-
-fn n_vars<M: Model>() -> u32 {
-    M::variables().len() as u32
-}
-
-fn config(cases: u32) -> ProptestConfig {
-    ProptestConfig {
-        cases: std::env::var("PROPTEST_CASES")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(cases),
-        max_shrink_iters: 2000,
-        // failures are turned into explicit regression tests, not files
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
 
 proptest! {
     #![proptest_config(config(512))]

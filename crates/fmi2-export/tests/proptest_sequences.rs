@@ -29,7 +29,7 @@ use proptest::prelude::*;
 
 mod proptest_common;
 
-use proptest_common::take_logs;
+use proptest_common::{Pick, assignments, config, n_vars, pick, take_logs, vrs};
 
 const OK: u32 = sys::fmi2Status_fmi2OK;
 const DISCARD: u32 = sys::fmi2Status_fmi2Discard;
@@ -252,15 +252,6 @@ impl RefState {
 
 // --------------------------------------------------------------------- operations
 
-/// A value chosen for a variable: `sel` picks a class (start value, moderate
-/// perturbation, bounds, zero, negative, huge, out of range, NaN, inf...), `raw` in
-/// [-1, 1] perturbs.
-#[derive(Clone, Copy, Debug)]
-struct Pick {
-    sel: u8,
-    raw: f64,
-}
-
 #[derive(Clone, Debug)]
 enum Op {
     SetDebugLogging {
@@ -307,28 +298,6 @@ enum Op {
     RealStatus(u32),
     BooleanStatus(u32),
     Unsupported(u8),
-}
-
-fn pick() -> impl Strategy<Value = Pick> {
-    (any::<u8>(), -1.0f64..1.0).prop_map(|(sel, raw)| Pick { sel, raw })
-}
-
-/// Value references: mostly valid ones, sometimes one past the end or u32::MAX.
-fn vrs(n: u32) -> impl Strategy<Value = Vec<u32>> {
-    prop::collection::vec(
-        prop_oneof![10 => 0..n, 1 => Just(n), 1 => Just(u32::MAX)],
-        0..4,
-    )
-}
-
-fn assignments(n: u32) -> impl Strategy<Value = Vec<(u32, Pick)>> {
-    prop::collection::vec(
-        (
-            prop_oneof![12 => 0..n, 1 => Just(n), 1 => Just(u32::MAX)],
-            pick(),
-        ),
-        0..4,
-    )
 }
 
 fn op(n: u32) -> impl Strategy<Value = Op> {
@@ -492,23 +461,6 @@ fn stop_value(start: f64, p: Pick) -> f64 {
 mod harness;
 
 use harness::run;
-
-fn n_vars<M: Model>() -> u32 {
-    M::variables().len() as u32
-}
-
-fn config(cases: u32) -> ProptestConfig {
-    ProptestConfig {
-        cases: std::env::var("PROPTEST_CASES")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(cases),
-        max_shrink_iters: 2000,
-        // failures are turned into the explicit regression tests below, not files
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
 
 proptest! {
     #![proptest_config(config(1024))]

@@ -26,6 +26,7 @@
 
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::RobotParams;
+use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 /// The joint: motor inertia `jm`, link inertia `jl`, total play `h`, restitution `eps`.
@@ -232,94 +233,46 @@ fn residual(j: &RattleJoint, c: &VscParams, x: [f64; 3], t_max: f64) -> Option<[
     half_map(j, c, x, t_max).map(|y| [y[0] + x[0], y[1] + x[1], y[2] + x[2]])
 }
 
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(a);
-    if d == 0.0 || !d.is_finite() {
-        return None;
-    }
-    let mut x = [0.0; 3];
-    for (k, xk) in x.iter_mut().enumerate() {
-        let mut m = a;
-        for r in 0..3 {
-            m[r][k] = b[r];
-        }
-        *xk = det(m) / d;
-    }
-    Some(x)
-}
-
 /// Jacobian of `f` at `x` by central differences, steps `rel * scale`.
-fn jacobian(
-    f: &dyn Fn([f64; 3]) -> Option<[f64; 3]>,
-    x: [f64; 3],
-    scale: [f64; 3],
+fn jacobian<const N: usize>(
+    f: &dyn Fn([f64; N]) -> Option<[f64; N]>,
+    x: [f64; N],
+    scale: [f64; N],
     rel: f64,
-) -> Option<[[f64; 3]; 3]> {
-    let mut jac = [[0.0; 3]; 3];
-    for k in 0..3 {
+) -> Option<[[f64; N]; N]> {
+    let mut jac = [[0.0; N]; N];
+    for k in 0..N {
         let hk = rel * scale[k];
         let (mut xp, mut xm) = (x, x);
         xp[k] += hk;
         xm[k] -= hk;
         let (fp, fm) = (f(xp)?, f(xm)?);
-        for r in 0..3 {
+        for r in 0..N {
             jac[r][k] = (fp[r] - fm[r]) / (2.0 * hk);
         }
     }
     Some(jac)
 }
 
-/// The eigenvalues `[re, im]` of a real 3x3 matrix, by decreasing modulus: the real
-/// root of the characteristic cubic by bisection and Newton, the other two from the
-/// deflated quadratic.
-fn eigenvalues3(m: [[f64; 3]; 3]) -> [[f64; 2]; 3] {
-    let tr = m[0][0] + m[1][1] + m[2][2];
-    let minors = m[0][0] * m[1][1] - m[0][1] * m[1][0] + m[0][0] * m[2][2] - m[0][2] * m[2][0]
-        + m[1][1] * m[2][2]
-        - m[1][2] * m[2][1];
-    let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-    // p(l) = l^3 - tr l^2 + minors l - det; every root within the bound b.
-    let p = |l: f64| ((l - tr) * l + minors) * l - det;
-    let b = 1.0 + tr.abs().max(minors.abs()).max(det.abs());
-    let (mut lo, mut hi) = (-b, b);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if p(mid) < 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let mut r = 0.5 * (lo + hi);
-    for _ in 0..3 {
-        let dp = (3.0 * r - 2.0 * tr) * r + minors;
-        if dp != 0.0 {
-            r -= p(r) / dp;
-        }
-    }
-    // p(l) = (l - r)(l^2 + c1 l + c0).
-    let c1 = r - tr;
-    let c0 = if r.abs() > 1e-300 {
-        det / r
-    } else {
-        minors - r * c1
-    };
-    let disc = c1 * c1 - 4.0 * c0;
-    let mut out = if disc >= 0.0 {
-        let q = -0.5 * (c1 + disc.sqrt().copysign(c1));
-        let (l1, l2) = if q != 0.0 { (q, c0 / q) } else { (0.0, 0.0) };
-        [[r, 0.0], [l1, 0.0], [l2, 0.0]]
-    } else {
-        let (re, im) = (-0.5 * c1, 0.5 * (-disc).sqrt());
-        [[r, 0.0], [re, im], [re, -im]]
-    };
+/// `a` as a nalgebra matrix.
+fn matrix<const N: usize>(a: &[[f64; N]; N]) -> DMatrix<f64> {
+    DMatrix::from_fn(N, N, |r, c| a[r][c])
+}
+
+/// The solution of `a x = b` (LU with partial pivoting), `None` when `a` is singular or
+/// the solution not finite.
+fn solve_n<const N: usize>(a: [[f64; N]; N], b: [f64; N]) -> Option<[f64; N]> {
+    let x = matrix(&a).lu().solve(&DVector::from_column_slice(&b))?;
+    x.iter()
+        .all(|v| v.is_finite())
+        .then(|| std::array::from_fn(|i| x[i]))
+}
+
+/// The eigenvalues `[re, im]` of a real matrix (nalgebra's Schur decomposition), by
+/// decreasing modulus.
+fn eigenvalues_n<const N: usize>(m: [[f64; N]; N]) -> [[f64; 2]; N] {
+    let ev = matrix(&m).complex_eigenvalues();
+    let mut out: [[f64; 2]; N] = std::array::from_fn(|i| [ev[i].re, ev[i].im]);
     out.sort_by(|x, y| y[0].hypot(y[1]).total_cmp(&x[0].hypot(x[1])));
     out
 }
@@ -333,7 +286,7 @@ fn multipliers(
     drift_neutral: bool,
     t_half: f64,
 ) -> ([[f64; 2]; 3], f64, f64, f64) {
-    let (ef, ec) = (eigenvalues3(m_fine), eigenvalues3(m_coarse));
+    let (ef, ec) = (eigenvalues_n(m_fine), eigenvalues_n(m_coarse));
     if !drift_neutral {
         let err = ef
             .iter()
@@ -461,7 +414,7 @@ fn newton(
             });
         }
         let jac = jacobian(f, x, scale, 1e-6)?;
-        let dx = solve3(jac, r)?;
+        let dx = solve_n(jac, r)?;
         let mut step = 1.0;
         loop {
             let xn = [
@@ -675,20 +628,7 @@ pub fn coupled_rattle(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) 
             .sum::<f64>()
             .sqrt()
     };
-    let jac = |x: [f64; 5], rel: f64| -> Option<[[f64; 5]; 5]> {
-        let mut j = [[0.0; 5]; 5];
-        for k in 0..5 {
-            let hk = rel * scale[k];
-            let (mut xp, mut xm) = (x, x);
-            xp[k] += hk;
-            xm[k] -= hk;
-            let (fp, fm) = (f(xp)?, f(xm)?);
-            for r in 0..5 {
-                j[r][k] = (fp[r] - fm[r]) / (2.0 * hk);
-            }
-        }
-        Some(j)
-    };
+    let jac = |x: [f64; 5], rel: f64| jacobian(&f, x, scale, rel);
     for _ in 0..40 {
         let r = f(x)?;
         let size = norm(&r);
@@ -737,7 +677,7 @@ pub fn coupled_rattle(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) 
             }
             q
         };
-        let (ef, ec) = (eigenvalues3(quotient(&mf)), eigenvalues3(quotient(&mc)));
+        let (ef, ec) = (eigenvalues_n(quotient(&mf)), eigenvalues_n(quotient(&mc)));
         let err = ef
             .iter()
             .zip(&ec)
@@ -761,7 +701,11 @@ pub fn coupled_rattle(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) 
         m3.sort_by(|a, b| b[0].hypot(b[1]).total_cmp(&a[0].hypot(a[1])));
         (m3, err, rho, defect)
     } else {
-        let (rf, rc) = (spectral_radius_n(mf), spectral_radius_n(mc));
+        let radius = |m: [[f64; 5]; 5]| {
+            let e = eigenvalues_n(m)[0];
+            e[0].hypot(e[1])
+        };
+        let (rf, rc) = (radius(mf), radius(mc));
         (
             [[rf, 0.0], [f64::NAN, 0.0], [f64::NAN, 0.0]],
             (rf - rc).abs(),
@@ -816,54 +760,6 @@ pub fn coupled_rattle(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) 
         state: [x[0], x[1], x[2]],
         other_state: Some([x[3], x[4]]),
     })
-}
-
-/// Gaussian elimination with partial pivoting.
-fn solve_n<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
-    for col in 0..N {
-        let piv = (col..N).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[piv][col] == 0.0 || !a[piv][col].is_finite() {
-            return None;
-        }
-        a.swap(col, piv);
-        b.swap(col, piv);
-        let pivot_row = a[col];
-        for r in col + 1..N {
-            let f = a[r][col] / pivot_row[col];
-            for (v, p) in a[r].iter_mut().zip(&pivot_row).skip(col) {
-                *v -= f * p;
-            }
-            b[r] -= f * b[col];
-        }
-    }
-    let mut x = [0.0; N];
-    for r in (0..N).rev() {
-        let s: f64 = (r + 1..N).map(|k| a[r][k] * x[k]).sum();
-        x[r] = (b[r] - s) / a[r][r];
-    }
-    Some(x)
-}
-
-/// Spectral radius by Gelfand's formula, `|A^k|^(1/k)` with `k = 2^50` by normalized
-/// squarings (the bias `ln(cond) / k` of fewer squarings is 1e-3 at `k = 2^10`).
-fn spectral_radius_n<const N: usize>(m: [[f64; N]; N]) -> f64 {
-    let (mut p, mut log, mut k) = (m, 0.0, 1.0);
-    for _ in 0..50 {
-        let mut c = [[0.0; N]; N];
-        for i in 0..N {
-            for j in 0..N {
-                c[i][j] = (0..N).map(|l| p[i][l] * p[l][j]).sum();
-            }
-        }
-        k *= 2.0;
-        let n = c.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
-        if !(n > 0.0 && n.is_finite()) {
-            return if n == 0.0 { 0.0 } else { f64::INFINITY };
-        }
-        log = 2.0 * log + n.ln();
-        p = c.map(|r| r.map(|v| v / n));
-    }
-    (log / k).exp()
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! Backlash joints: impact law, accumulation into contact, momentum, energy, h = 0.
 
+use jointdf_physics::robot::ACCUMULATION_TIME;
 use jointdf_physics::{JointEventKind, JointMode, JointModel, Robot, RobotParams};
 
 fn backlash_arm(decoupled: bool, eps: f64, h: f64) -> RobotParams {
@@ -78,11 +79,20 @@ fn impacts_accumulate_into_contact_under_constant_torque() {
         let mut contact_at = None;
         // Relative motion in free play: acceleration a = tau / JM (the link is free);
         // first impact at sqrt(h / a) with relative speed v = a t; the rebounds of
-        // speed eps^n v return after 2 eps^n v / a: accumulation at
-        // t_acc = t_imp + 2 eps v / (a (1 - eps)).
+        // speed eps^n v return after 2 eps^n v / a (the Zeno limit at
+        // t_imp + 2 eps v / (a (1 - eps))); the sequence is merged into contact at the
+        // first impact whose rebound would return within ACCUMULATION_TIME.
         let a = tau / JM;
         let t_imp = (0.018 / a).sqrt();
-        let t_acc = t_imp + 2.0 * eps * a * t_imp / (a * (1.0 - eps));
+        let v = a * t_imp;
+        let mut t_acc = t_imp;
+        let mut rebound = eps * v;
+        while 2.0 * rebound / a > ACCUMULATION_TIME {
+            t_acc += 2.0 * rebound / a;
+            rebound *= eps;
+        }
+        let zeno = t_imp + 2.0 * eps * v / (a * (1.0 - eps));
+        assert!(t_acc < zeno && zeno - t_acc < ACCUMULATION_TIME / (1.0 - eps));
         for k in 1..=12_000 {
             robot.advance(k as f64 * 1e-3, [0.0, tau]).unwrap();
             if contact_at.is_none() && robot.modes()[1] == JointMode::ContactPos {

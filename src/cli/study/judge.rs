@@ -255,7 +255,7 @@ mod tests {
             plant_periodic: false,
             ..df_cycle(5e-3, true)
         };
-        assert_eq!(on(&[averaged.clone()]), "rattle");
+        assert_eq!(on(std::slice::from_ref(&averaged)), "rattle");
         let (_, why) = judged_on(&c, &[averaged], "decoupled", Some(&r), None);
         assert!(why.contains("non-periodic forced response"), "{why}");
         // no rattle model (eps = 0): the DF, with the model's reason

@@ -63,9 +63,6 @@ pub(super) struct Harness<M: Spec> {
     pub(super) fresh: Vec<u8>,
     /// Event iterations run by the integrator move.
     pub(super) events: usize,
-    /// Whether the derivatives and indicators after going back within a step must be
-    /// those of before bit for bit, or only within rounding.
-    pub(super) retry_exact: bool,
     _m: std::marker::PhantomData<M>,
 }
 
@@ -100,7 +97,6 @@ impl<M: Spec> Harness<M> {
             blobs: Default::default(),
             cs: None,
             events: 0,
-            retry_exact: false,
             _m: std::marker::PhantomData,
         };
         h.fresh = h.snapshot_bytes().expect("the state of a new instance");
@@ -513,8 +509,7 @@ impl<M: Spec> Harness<M> {
             self.set_states(&x1, true)?;
             if retry {
                 // a rejected step: back to where it started (legal: no step was completed
-                // since), where the model must give what it gave there (within rounding:
-                // see `known_issue_...` in the test file)
+                // since), where the model must give what it gave there, bit for bit
                 let _ = self.read(Getter::Derivatives)?;
                 self.set_time(t0)?;
                 self.set_states(&x, true)?;
@@ -522,17 +517,9 @@ impl<M: Spec> Harness<M> {
                     self.read(Getter::Derivatives)?,
                     self.read(Getter::Indicators)?,
                 );
-                let exact = self.retry_exact;
                 let differ = |a: &Option<Vec<f64>>, b: &[f64]| {
-                    a.as_ref().is_some_and(|a| {
-                        a.iter().zip(b).any(|(x, y)| {
-                            if exact {
-                                x.to_bits() != y.to_bits()
-                            } else {
-                                (x - y).abs() > 1e-9 * (1.0 + x.abs().max(y.abs()))
-                            }
-                        })
-                    })
+                    a.as_ref()
+                        .is_some_and(|a| a.iter().zip(b).any(|(x, y)| x.to_bits() != y.to_bits()))
                 };
                 if differ(&dx0, &dx) || differ(&z00, &z0) {
                     return Err(format!(

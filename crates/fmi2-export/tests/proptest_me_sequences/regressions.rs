@@ -47,20 +47,16 @@ fn regression_set_integer_boolean_string_are_refused_in_continuous_time_mode() {
     }
 }
 
-/// Found by the sequences above, not fixed (it is in jointdf-physics, not in the export
-/// layer): after fmi2SetContinuousStates(x1) and back to fmi2SetContinuousStates(x0) at
-/// the same time, fmi2GetDerivatives differs from what it gave at x0 before, in the last
-/// bits (here der(dqrel1) of a flexible joint 1: 1 ulp). The ME state carries the motor
-/// velocity relative to the link (`dqrel`), the arm the absolute one: setting the states
-/// stores `dq + dqrel`, which rounds, and the derivatives read `(dq + dqrel) - dq`. So the
-/// derivatives are a function of the states only up to rounding, and an integrator that
-/// rejects a step and goes back does not see the right-hand side it saw there. The random
-/// sequences check that case within 1e-9 (relative); this test asks for the bits.
+/// Found by the sequences above: after fmi2SetContinuousStates(x1) and back to
+/// fmi2SetContinuousStates(x0) at the same time, fmi2GetDerivatives differed from what it
+/// gave at x0 before, in the last bits (der(dqrel1) of a flexible joint 1: 1 ulp). The ME
+/// state carries the motor velocity relative to the link (`dqrel`), the arm the absolute
+/// one, `dq + dqrel`, which rounds; the arm now keeps that sum in the form setting the
+/// states leaves it (jointdf-physics `set_me_state`, the event update), so the derivatives
+/// are a function of the states set. The random sequences ask for the bits too.
 #[test]
-#[ignore = "known issue in jointdf-physics (set_me_state): derivatives after going back differ in the last bits"]
-fn known_issue_derivatives_after_going_back_within_a_step_differ_in_the_last_bits() {
-    let mut h = Harness::<Robot2R>::new("known-issue");
-    h.retry_exact = true;
+fn regression_derivatives_after_going_back_within_a_step_are_bit_identical() {
+    let mut h = Harness::<Robot2R>::new("going-back");
     let p = |sel, raw| Pick { sel, raw };
     // joint 1 flexible, joint 2 backlash, tau1 = 7, Euler steps, then a step gone back
     let mut ops = vec![

@@ -155,10 +155,11 @@ impl Robot {
     }
 
     /// Sets the continuous state from the Model Exchange layout, the modes held. Slaved
-    /// values are ignored (see the module docs). A relative motor velocity that the
-    /// current velocities reproduce keeps the motor velocity bit for bit (so
-    /// `set(get())` changes nothing). Refused, changing nothing, when a value is not
-    /// finite.
+    /// values are ignored (see the module docs). A separate motor's velocity is carried
+    /// as `dq + dqrel` (rounded once), so the derivatives are a function of the values
+    /// set (an integrator that goes back to a state gets the derivatives it had there);
+    /// the event update leaves the motor velocities in that form, so `set(get())` changes
+    /// nothing. Refused, changing nothing, when a value is not finite.
     pub fn set_me_state(&mut self, s: &[f64; ME_STATES]) -> Result<(), String> {
         if let Some(k) = s.iter().position(|v| !v.is_finite()) {
             return Err(format!("continuous state {k} = {} is not finite", s[k]));
@@ -167,14 +168,11 @@ impl Robot {
         for i in 0..2 {
             let [q, dq, qr, dqr] = me(i);
             let mode = self.hy.modes[i];
-            let (dq0, dqr0) = (x[IDQ + i], x[IW + i] - x[IDQ + i]);
             x[IQ + i] = s[q];
             x[IDQ + i] = if mode == JointMode::Stuck { 0.0 } else { s[dq] };
             if mode.separate() {
                 x[ID + i] = s[qr];
-                if x[IDQ + i] != dq0 || s[dqr] != dqr0 {
-                    x[IW + i] = x[IDQ + i] + s[dqr];
-                }
+                x[IW + i] = x[IDQ + i] + s[dqr];
             } else if mode.contact_side().is_some() {
                 // The gap stays at its side, the motor velocity follows the link's.
                 x[IW + i] = x[IDQ + i];
@@ -349,6 +347,14 @@ impl Robot {
         }
         self.hy.settle(&c, tau, self.t);
         self.me_update_rebounds(&c);
+        // The motor velocities as `set_me_state` leaves them, `dq + dqrel` (rounding
+        // once more is idempotent: `set(get())` then changes nothing).
+        for i in 0..2 {
+            if self.hy.modes[i].separate() {
+                let x = &mut self.hy.x;
+                x[IW + i] = x[IDQ + i] + (x[IW + i] - x[IDQ + i]);
+            }
+        }
         // The step cap of a rebound is for the internal integrator; the importer's own
         // root finding locates the return.
         self.hy.cap = None;
@@ -694,10 +700,26 @@ mod tests {
     /// non-finite values without changing anything; `set_time` refuses non-finite times.
     #[test]
     fn state_setter_slaves_locked_motors_and_refuses_non_finite_values() {
-        for (mut r, _) in cases(0x5eed_0003, 2) {
+        for (mut r, tau) in cases(0x5eed_0003, 2) {
+            // A state the importer set (or the event update left): `set(get())` is exact.
+            let s = r.me_state();
+            r.set_me_state(&s).unwrap();
             let before = r.clone();
             let s = r.me_state();
             r.set_me_state(&s).unwrap();
+            assert_eq!(r.hy.x.map(f64::to_bits), before.hy.x.map(f64::to_bits));
+            // Going back to a state gives the derivatives it had (a rejected step).
+            let d0 = r.me_derivatives(tau);
+            let mut other = s;
+            for v in &mut other {
+                *v = *v * 1.37 + 0.011;
+            }
+            r.set_me_state(&other).unwrap();
+            r.set_me_state(&s).unwrap();
+            assert_eq!(
+                r.me_derivatives(tau).map(f64::to_bits),
+                d0.map(f64::to_bits)
+            );
             assert_eq!(r.hy.x.map(f64::to_bits), before.hy.x.map(f64::to_bits));
             let mut bad = s;
             bad[5] = f64::NAN;
