@@ -78,7 +78,10 @@ fn som_rattle_does_not_see_a_reference_step_inside_its_family() {
     assert!(half_pp > 1e-3 && half_pp < 9e-3, "{half_pp}");
     let k20 = base.time.iter().position(|&t| t >= STEP_AT).unwrap();
     let imp = &base.joints[1].impacts;
-    assert!(imp[imp.len() - 1] - imp[k20] > 100, "no rattle after the step time");
+    assert!(
+        imp[imp.len() - 1] - imp[k20] > 100,
+        "no rattle after the step time"
+    );
     // The error of the settled cycle has the sign that makes a positive reference step
     // move it into the family (towards 0 and beyond): the study's start is 0.3 rad.
     let inward = -mean.signum();
@@ -91,7 +94,11 @@ fn som_rattle_does_not_see_a_reference_step_inside_its_family() {
     }
     for (step, r) in &runs[1..] {
         let (a, b) = (&runs[0].1.joints[1], &r.joints[1]);
-        for (name, x, y) in [("q", &a.q, &b.q), ("qm", &a.qm, &b.qm), ("tau", &a.tau, &b.tau)] {
+        for (name, x, y) in [
+            ("q", &a.q, &b.q),
+            ("qm", &a.qm, &b.qm),
+            ("tau", &a.tau, &b.tau),
+        ] {
             assert!(
                 x.iter().zip(y).all(|(u, v)| u.to_bits() == v.to_bits()),
                 "a reference step of {step} changed {name} (against one of 0.01)"
@@ -103,7 +110,9 @@ fn som_rattle_does_not_see_a_reference_step_inside_its_family() {
     let (mean_after, half_after, _) = window(&out, 35.0, STOP);
     let q_after: f64 = {
         let j = &out.joints[1];
-        let idx: Vec<usize> = (0..out.time.len()).filter(|&k| out.time[k] >= 35.0).collect();
+        let idx: Vec<usize> = (0..out.time.len())
+            .filter(|&k| out.time[k] >= 35.0)
+            .collect();
         idx.iter().map(|&k| j.q[k]).sum::<f64>() / idx.len() as f64
     };
     let q_before = -mean; // e = q_ref - q with q_ref = 0 before the step
