@@ -501,7 +501,7 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     }
 
     /// fmi2GetDirectionalDerivative: for each `unknown` value reference, the sum over
-    /// `known` value references of d unknown / d known * dv_known[j]. Knowns are states or
+    /// `known` value references of d unknown / d known * dv_known\[j\]. Knowns are states or
     /// inputs; unknowns are derivatives or outputs (the layer checks that the references
     /// exist and are Reals, and the lengths).
     fn directional_derivative(
