@@ -32,6 +32,7 @@ pub mod nonlinearity;
 pub mod plant;
 pub mod predict;
 pub mod rattle;
+pub mod rattle_asym;
 
 pub use complex::Complex;
 pub use controller::ControllerDf;

@@ -22,7 +22,8 @@
 //! `D(-P)` is below 1 (the full period's multipliers are its eigenvalues squared).
 //!
 //! Not represented: orbits with a contact phase (the sides moving together, as eps -> 0
-//! makes every impact), with several impacts per half period, or asymmetric ones.
+//! makes every impact), with several impacts per half period. The asymmetric ones (the
+//! mean free): [`crate::rattle_asym`].
 
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::RobotParams;
@@ -163,7 +164,12 @@ fn first_reach(a: f64, b: f64, d: f64) -> f64 {
 
 /// The half map `P`: `None` when the next impact is on the same wall, the sides do not
 /// separate (a contact phase), or no impact comes within `t_max`.
-fn half_map(j: &RattleJoint, c: &VscParams, x: [f64; 3], t_max: f64) -> Option<[f64; 3]> {
+pub(crate) fn half_map(
+    j: &RattleJoint,
+    c: &VscParams,
+    x: [f64; 3],
+    t_max: f64,
+) -> Option<[f64; 3]> {
     let [q0, v, vm0] = x;
     if vm0 - v >= 0.0 {
         return None;
@@ -513,15 +519,27 @@ impl RattleArm {
         1.0 / self.minv().0
     }
 
-    fn minv(&self) -> (f64, f64, f64) {
+    /// `M^-1`'s `(tt, to, oo)` entries.
+    pub(crate) fn minv(&self) -> (f64, f64, f64) {
         let det = self.m_tt * self.m_oo - self.m_to * self.m_to;
         (self.m_oo / det, -self.m_to / det, self.m_tt / det)
     }
 
     /// `d/dt [q_t, v_t, q_m, v_m, q_o, w_o]` and the torque of the joint under test.
-    fn rhs(&self, c: &VscParams, s: [f64; 6]) -> ([f64; 6], f64) {
-        let [qt, vt, _, vm, qo, wo] = s;
+    pub(crate) fn rhs(&self, c: &VscParams, s: [f64; 6]) -> ([f64; 6], f64) {
+        let [_, vt, _, vm, qo, wo] = s;
         let (_, i_to, i_oo) = self.minv();
+        let o = &self.other;
+        let tau_o = (o.k * -(wo + o.c * qo)).clamp(-o.tau_max, o.tau_max);
+        let at = i_to * tau_o;
+        let tau = self.torque_demand(c, s).clamp(-c.tau_max, c.tau_max);
+        ([vt, at, vm, tau / self.jm, wo, i_oo * tau_o], tau)
+    }
+
+    /// The joint's unsaturated torque demand `K sigma` at `s` (as [`Self::rhs`]).
+    pub(crate) fn torque_demand(&self, c: &VscParams, s: [f64; 6]) -> f64 {
+        let [qt, vt, _, _, qo, wo] = s;
+        let (_, i_to, _) = self.minv();
         let o = &self.other;
         let tau_o = (o.k * -(wo + o.c * qo)).clamp(-o.tau_max, o.tau_max);
         let at = i_to * tau_o;
@@ -531,11 +549,10 @@ impl RattleArm {
                 -(at + 2.0 * c.xi * c.omega_n * vt + c.omega_n * c.omega_n * qt)
             }
         };
-        let tau = (c.k * sigma).clamp(-c.tau_max, c.tau_max);
-        ([vt, at, vm, tau / self.jm, wo, i_oo * tau_o], tau)
+        c.k * sigma
     }
 
-    fn rk4(&self, c: &VscParams, s: [f64; 6], dt: f64) -> [f64; 6] {
+    pub(crate) fn rk4(&self, c: &VscParams, s: [f64; 6], dt: f64) -> [f64; 6] {
         let add = |a: [f64; 6], k: [f64; 6], f: f64| [0, 1, 2, 3, 4, 5].map(|i| a[i] + f * k[i]);
         let k1 = self.rhs(c, s).0;
         let k2 = self.rhs(c, add(s, k1, 0.5 * dt)).0;
@@ -548,7 +565,7 @@ impl RattleArm {
     /// q_o, w_o)`, to just after the next, on the `-h/2` wall, by RK4 steps of `dt`
     /// (the crossing step shortened to the crossing): the state, the flight time, and
     /// whether the torque stayed saturated with one sign.
-    fn half_map(
+    pub(crate) fn half_map(
         &self,
         c: &VscParams,
         x: [f64; 5],
