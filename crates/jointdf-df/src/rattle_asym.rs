@@ -19,8 +19,8 @@
 //! edge the torque touches `tau_max` at an instant and `P2` is not differentiable: the
 //! two difference steps then disagree, which the error reports.
 
-use crate::rattle::{RattleArm, RattleJoint, RattleVerdict};
-use jointdf_physics::controllers::{SurfaceOrder, VscParams};
+use crate::rattle::{RattleArm, RattleJoint, RattleVerdict, surface};
+use jointdf_physics::controllers::VscParams;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
@@ -231,7 +231,7 @@ pub fn asym_rattle(
             .filter(|&k| {
                 let t = (k as f64 + 0.5) * h;
                 let (s, tt) = if t < t1 { (x, t) } else { (mid, t - t1) };
-                let sigma = surface(c, s[0], s[1]).0 + surface(c, s[0], s[1]).1 * tt;
+                let sigma = surface(c, [s[0], s[1], 0.0]).0 + surface(c, [s[0], s[1], 0.0]).1 * tt;
                 (c.k * sigma).abs() < c.tau_max
             })
             .count();
@@ -241,7 +241,7 @@ pub fn asym_rattle(
     let margin = [(x, t1), (mid, t2)]
         .iter()
         .map(|&(s, len)| {
-            let (s0, s1) = surface(c, s[0], s[1]);
+            let (s0, s1) = surface(c, [s[0], s[1], 0.0]);
             let (a, b) = (s0, s0 + s1 * len);
             let low = if a.signum() != b.signum() {
                 0.0
@@ -267,17 +267,6 @@ pub fn asym_rattle(
         residual,
         seed_offset: m,
     })
-}
-
-/// The surface `sigma = s0 + s1 t` in free flight from link `(q, v)`.
-fn surface(c: &VscParams, q: f64, v: f64) -> (f64, f64) {
-    match c.order {
-        SurfaceOrder::First => (-(v + c.c * q), -c.c * v),
-        SurfaceOrder::Second => {
-            let wn2 = c.omega_n * c.omega_n;
-            (-(2.0 * c.xi * c.omega_n * v + wn2 * q), -wn2 * v)
-        }
-    }
 }
 
 /// The coupled arm's full-period map (RK4 at `dt`): `(P2(x), flights)`.
@@ -386,7 +375,7 @@ pub fn coupled_asym_rattle(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rattle::rattles_in_play;
+    use crate::rattle::{rattles_in_play, som, stepped_arm, stepped_joint};
 
     fn joint(eps: f64) -> RattleJoint {
         RattleJoint {
@@ -395,49 +384,6 @@ mod tests {
             h: 0.018,
             eps,
         }
-    }
-
-    fn som() -> VscParams {
-        VscParams {
-            order: SurfaceOrder::Second,
-            ..VscParams::default()
-        }
-    }
-
-    /// The joint and controller stepped by semi-implicit Euler at 1 us, the impact law
-    /// applied at the step the gap is crossed (independent of the exact flow), from
-    /// `(q0, v, v_m)` just after a `+h/2` impact over `t`: the final `(q, v, v_m)` and the
-    /// link's mean over the last `window`.
-    fn stepped(
-        j: &RattleJoint,
-        c: &VscParams,
-        x: [f64; 3],
-        t: f64,
-        window: f64,
-    ) -> ([f64; 3], f64) {
-        let [q0, v0, vm0] = x;
-        let (mut q, mut v, mut qm, mut vm) = (q0, v0, q0 + 0.5 * j.h, vm0);
-        let dt = 1e-6;
-        let n = (t / dt).round() as usize;
-        let n_win = (window / dt).round() as usize;
-        let mut mean = 0.0;
-        for k in 0..n {
-            let (s0, _) = surface(c, q, v);
-            let tau = (c.k * s0).clamp(-c.tau_max, c.tau_max);
-            vm += tau / j.jm * dt;
-            qm += vm * dt;
-            q += v * dt;
-            let d = qm - q;
-            if d.abs() >= 0.5 * j.h && (vm - v) * d > 0.0 {
-                let (p, rel) = (j.jm * vm + j.jl * v, vm - v);
-                vm = (p - j.jl * j.eps * rel) / (j.jm + j.jl);
-                v = vm + j.eps * rel;
-            }
-            if k >= n - n_win {
-                mean += q / n_win as f64;
-            }
-        }
-        ([q, v, vm], mean)
     }
 
     /// With zero offset the full-period orbit is the symmetric one, and its multipliers
@@ -499,7 +445,8 @@ mod tests {
         assert!(a.mean > 0.049 && a.mean < 0.0500, "{}", a.mean);
         // Periodic in the stepped joint: one period and 0.1 ms.
         let period = 2.0 * std::f64::consts::PI / a.frequency;
-        let (end, _) = stepped(&j, &c, a.state, period + 1e-4, 1e-4);
+        let ([q_end, v_end, _, vm_end], _) = stepped_joint(&j, &c, a.state, period + 1e-4, 1e-4);
+        let end = [q_end, v_end, vm_end];
         let [q0, v0, _] = a.state;
         assert!(
             (end[0] - (q0 + v0 * 1e-4)).abs() < 2e-3 * sym.peak,
@@ -510,8 +457,8 @@ mod tests {
         // 0.0507, the unsaturated instants give the cycle a common velocity inward and
         // the mean, neutral inside the family, keeps drifting (the exact map agrees).
         let x = [sym.state[0] + 0.0507, sym.state[1], sym.state[2]];
-        let (_, m40) = stepped(&j, &c, x, 40.0 * period, period);
-        let (_, m80) = stepped(&j, &c, x, 80.0 * period, period);
+        let (_, m40) = stepped_joint(&j, &c, x, 40.0 * period, period);
+        let (_, m80) = stepped_joint(&j, &c, x, 80.0 * period, period);
         assert!(m40 < 0.047 && m80 < m40 - 3e-3, "{m40} then {m80}");
         let mut y = x;
         let mut exact = 0.0;
@@ -562,33 +509,10 @@ mod tests {
             "{r:?} vs {sym:?}"
         );
         assert!((r.frequency / sym.frequency - 1.0).abs() < 1e-6);
-        let (i_tt, i_to, i_oo) = arm.minv();
-        let [q0, v0, vm0] = r.state;
-        let [qo0, wo0] = r.other_state.unwrap();
-        let (mut qt, mut vt, mut qm, mut vm, mut qo, mut wo) =
-            (q0, v0, q0 + 0.5 * arm.h, vm0, qo0, wo0);
-        let dt = 1e-6;
-        let n = ((2.0 * std::f64::consts::PI / r.frequency + 1e-4) / dt).round() as usize;
-        for _ in 0..n {
-            let o = &arm.other;
-            let tau_o = (o.k * -(wo + o.c * qo)).clamp(-o.tau_max, o.tau_max);
-            let at = i_to * tau_o;
-            let sigma = -(at + 2.0 * c.xi * c.omega_n * vt + c.omega_n * c.omega_n * qt);
-            let tau = (c.k * sigma).clamp(-c.tau_max, c.tau_max);
-            vm += tau / arm.jm * dt;
-            vt += at * dt;
-            wo += i_oo * tau_o * dt;
-            qm += vm * dt;
-            qt += vt * dt;
-            qo += wo * dt;
-            let d = qm - qt;
-            if d.abs() >= 0.5 * arm.h && (vm - vt) * d > 0.0 {
-                let p = (1.0 + arm.eps) * (vm - vt) / (1.0 / arm.jm + i_tt);
-                vm -= p / arm.jm;
-                vt += i_tt * p;
-                wo += i_to * p;
-            }
-        }
+        let [q0, v0, _] = r.state;
+        let [_, wo0] = r.other_state.unwrap();
+        let period = 2.0 * std::f64::consts::PI / r.frequency;
+        let (qt, vt, wo) = stepped_arm(&arm, &c, r.state, r.other_state.unwrap(), period + 1e-4);
         let scale = v0.abs();
         assert!((vt - v0).abs() < 5e-3 * scale, "link velocity {vt} vs {v0}");
         assert!((wo - wo0).abs() < 5e-3 * scale, "other joint {wo} vs {wo0}");
