@@ -106,16 +106,11 @@ fn som_rattle_does_not_see_a_reference_step_inside_its_family() {
         }
     }
     // A step that moves the error outside the family is followed.
-    let out = run(&fmus, -inward * 0.03);
+    let step_out = -inward * 0.03;
+    let out = run(&fmus, step_out);
     let (mean_after, half_after, _) = window(&out, 35.0, STOP);
-    let q_after: f64 = {
-        let j = &out.joints[1];
-        let idx: Vec<usize> = (0..out.time.len())
-            .filter(|&k| out.time[k] >= 35.0)
-            .collect();
-        idx.iter().map(|&k| j.q[k]).sum::<f64>() / idx.len() as f64
-    };
-    let q_before = -mean; // e = q_ref - q with q_ref = 0 before the step
+    // e = q_ref - q: the link's mean before (q_ref = 0) and after the step.
+    let (q_before, q_after) = (-mean, step_out - mean_after);
     println!(
         "step outward: mean error {mean_after:+.5} rad, half peak-to-peak {half_after:.3e}; link \
          mean {q_before:+.5} -> {q_after:+.5} rad"

@@ -11,7 +11,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 pub use fmi_sys::fmi2 as sys;
-use fmi2_export::{Model, abi};
+use fmi2_export::{Model, Value, Variable, abi};
 use proptest::prelude::*;
 
 pub const OK: u32 = sys::fmi2Status_fmi2OK;
@@ -337,4 +337,46 @@ pub fn config(cases: u32) -> ProptestConfig {
         failure_persistence: None,
         ..ProptestConfig::default()
     }
+}
+
+/// A value of a settable variable in the reference's shadow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Val {
+    R(f64),
+    I(i32),
+    B(bool),
+}
+
+/// The values of the settable variables (inputs, parameters), by value reference (None:
+/// an output, or a String).
+#[derive(Clone, Debug)]
+pub struct Shadow(pub Vec<Option<Val>>);
+
+impl Shadow {
+    /// The start values, read from `M::new()` as an importer reads the XML.
+    pub fn start<M: Model>() -> Self {
+        let m = M::new();
+        Shadow(
+            M::variables()
+                .iter()
+                .map(|v| match (&v.value, v.value.settable()) {
+                    (Value::Real(a), true) => Some(Val::R((a.get)(&m))),
+                    (Value::Integer(a), true) => Some(Val::I((a.get)(&m))),
+                    (Value::Boolean(a), true) => Some(Val::B((a.get)(&m))),
+                    _ => None,
+                })
+                .collect(),
+        )
+    }
+}
+
+/// Whether `val` is a value the standard lets variable `v` take: a number finite and
+/// within the declared `min`/`max` (a Boolean always).
+pub fn in_declared_range<M>(v: &Variable<M>, val: Val) -> bool {
+    let x = match val {
+        Val::R(x) => x,
+        Val::I(i) => f64::from(i),
+        Val::B(_) => return true,
+    };
+    x.is_finite() && v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m)
 }

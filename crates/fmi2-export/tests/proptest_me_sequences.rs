@@ -47,7 +47,9 @@ use proptest::prelude::*;
 
 mod proptest_common;
 
-use proptest_common::{Pick, assignments, config, n_vars, pick, take_logs, vrs};
+use proptest_common::{
+    Pick, Shadow, Val, assignments, config, in_declared_range, n_vars, pick, take_logs, vrs,
+};
 
 const OK: u32 = sys::fmi2Status_fmi2OK;
 const ERROR: u32 = sys::fmi2Status_fmi2Error;
@@ -141,34 +143,6 @@ fn settable_in<M>(v: &Variable<M>, s: S) -> bool {
             input && v.variability == Variability::Continuous && matches!(v.value, Value::Real(_))
         }
         Terminated | Error => false,
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Val {
-    R(f64),
-    I(i32),
-    B(bool),
-}
-
-/// The values of the settable variables (inputs, parameters), by value reference.
-#[derive(Clone, Debug)]
-struct Shadow(Vec<Option<Val>>);
-
-impl Shadow {
-    fn start<M: Model>() -> Self {
-        let m = M::new();
-        Shadow(
-            M::variables()
-                .iter()
-                .map(|v| match (&v.value, v.value.settable()) {
-                    (Value::Real(a), true) => Some(Val::R((a.get)(&m))),
-                    (Value::Integer(a), true) => Some(Val::I((a.get)(&m))),
-                    (Value::Boolean(a), true) => Some(Val::B((a.get)(&m))),
-                    _ => None,
-                })
-                .collect(),
-        )
     }
 }
 

@@ -23,13 +23,15 @@
 use std::ffi::c_char;
 
 use fmi_sys::fmi2 as sys;
-use fmi2_export::{Causality, Model, Value, Variability, Variable, abi};
+use fmi2_export::{Causality, Model, Variability, Variable, abi};
 use jointdf_fmus::{pid::PidFmu, robot2r::Robot2R, vsc::Vsc};
 use proptest::prelude::*;
 
 mod proptest_common;
 
-use proptest_common::{Pick, assignments, config, n_vars, pick, take_logs, vrs};
+use proptest_common::{
+    Pick, Shadow, Val, assignments, config, in_declared_range, n_vars, pick, take_logs, vrs,
+};
 
 const OK: u32 = sys::fmi2Status_fmi2OK;
 const DISCARD: u32 = sys::fmi2Status_fmi2Discard;
@@ -98,33 +100,7 @@ fn settable_in<M>(v: &Variable<M>, s: S) -> bool {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Val {
-    R(f64),
-    I(i32),
-    B(bool),
-}
-
-/// The values of the settable variables, by value reference (None: an output).
-#[derive(Clone, Debug)]
-struct Shadow(Vec<Option<Val>>);
-
 impl Shadow {
-    fn start<M: Model>() -> Self {
-        let m = M::new();
-        Shadow(
-            M::variables()
-                .iter()
-                .map(|v| match (&v.value, v.value.settable()) {
-                    (_, false) => None,
-                    (Value::Real(a), true) => Some(Val::R((a.get)(&m))),
-                    (Value::Integer(a), true) => Some(Val::I((a.get)(&m))),
-                    (Value::Boolean(a), true) => Some(Val::B((a.get)(&m))),
-                    (Value::String(_), true) => None,
-                })
-                .collect(),
-        )
-    }
     fn vr<M: Model>(name: &str) -> usize {
         M::variables()
             .iter()

@@ -4,7 +4,6 @@
 
 use jointdf_df::ControllerDf;
 use jointdf_df::CoupledPlant;
-use jointdf_df::plant::{link_inertia, motor_inertia};
 use jointdf_df::rattle::{RattleArm, RattleJoint, coupled_rattle, rattles_in_play, rattles_seen};
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::{JointModel, RobotParams};
@@ -31,12 +30,7 @@ fn main() {
                 };
                 p.joints[joint].model = JointModel::Backlash;
                 p.joints[joint].eps = eps;
-                let j = RattleJoint {
-                    jm: motor_inertia(&p, joint),
-                    jl: link_inertia(&p, joint),
-                    h: p.joints[joint].h,
-                    eps,
-                };
+                let j = RattleJoint::from_robot(&p, joint, eps);
                 let (jl, found) = if coupled {
                     // The link inertia seen through the coupling at the orbit's frequency
                     // (the other joint rigid under the FOM-VSC), one fixed-point pass.

@@ -2,7 +2,6 @@
 //! backlash cases, seeded from the symmetric orbit shifted by a range of mean offsets.
 //! `cargo run --release -p jointdf-df --example rattle_asym`.
 
-use jointdf_df::plant::{link_inertia, motor_inertia};
 use jointdf_df::rattle::{RattleArm, RattleJoint, coupled_rattle, rattles_in_play};
 use jointdf_df::rattle_asym::{AsymRattle, asym_rattle, coupled_asym_rattle, full_map};
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
@@ -57,12 +56,7 @@ fn main() {
         let mut p = RobotParams::default();
         p.joints[joint].model = JointModel::Backlash;
         p.joints[joint].eps = eps;
-        let j = RattleJoint {
-            jm: motor_inertia(&p, joint),
-            jl: link_inertia(&p, joint),
-            h: p.joints[joint].h,
-            eps,
-        };
+        let j = RattleJoint::from_robot(&p, joint, eps);
         let sym = rattles_in_play(&j, &vsc)[0];
         println!(
             "j{}-backlash-eps{eps}-som-vsc-decoupled: symmetric a {:.4e} w {:.3}",

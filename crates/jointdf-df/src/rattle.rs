@@ -39,6 +39,19 @@ pub struct RattleJoint {
     pub eps: f64,
 }
 
+impl RattleJoint {
+    /// Joint `joint` (0 or 1) of the arm `p` with restitution `eps`: its motor + gear
+    /// inertia, its decoupled link inertia and its play.
+    pub fn from_robot(p: &RobotParams, joint: usize, eps: f64) -> Self {
+        RattleJoint {
+            jm: crate::plant::motor_inertia(p, joint),
+            jl: crate::plant::link_inertia(p, joint),
+            h: p.joints[joint].h,
+            eps,
+        }
+    }
+}
+
 /// How a rattle orbit's multipliers decide its stability.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -58,6 +71,22 @@ pub enum RattleVerdict {
 }
 
 impl RattleVerdict {
+    /// The verdict on the largest multiplier modulus `rho` with its error `err`, the
+    /// neutral pair excluded when `drift_neutral`: a verdict only beyond the error.
+    pub fn of(rho: f64, err: f64, drift_neutral: bool) -> Self {
+        if rho < 1.0 - err {
+            if drift_neutral {
+                RattleVerdict::StableButNeutralDrift
+            } else {
+                RattleVerdict::Stable
+            }
+        } else if rho > 1.0 + err {
+            RattleVerdict::Unstable
+        } else {
+            RattleVerdict::Undecided
+        }
+    }
+
     pub fn as_str(self) -> &'static str {
         match self {
             RattleVerdict::Stable => "stable",
@@ -390,17 +419,7 @@ fn newton(
             let (peak, v) = (-x[0], x[1]);
             let t_half = 2.0 * peak / v;
             let (mults, err, rho, defect) = multipliers(m_fine, m_coarse, drift_neutral, t_half);
-            let verdict = if rho < 1.0 - err {
-                if drift_neutral {
-                    RattleVerdict::StableButNeutralDrift
-                } else {
-                    RattleVerdict::Stable
-                }
-            } else if rho > 1.0 + err {
-                RattleVerdict::Unstable
-            } else {
-                RattleVerdict::Undecided
-            };
+            let verdict = RattleVerdict::of(rho, err, drift_neutral);
             // Triangle wave: the half period is the time the link takes from -A to +A.
             let frequency = std::f64::consts::PI * v / (2.0 * peak);
             return (peak > 0.0 && v > 0.0).then_some(Rattle {
@@ -495,21 +514,19 @@ impl RattleArm {
     /// under test, the other joint rigid (its motor and gear on its diagonal) under
     /// `other`.
     pub fn from_robot(p: &RobotParams, joint: usize, eps: f64, other: VscParams) -> Self {
-        let l11 = (p.m1 + p.m2) * p.r1 * p.r1 + p.m2 * p.r2 * p.r2 + 2.0 * p.m2 * p.r1 * p.r2;
-        let l12 = p.m2 * p.r2 * p.r2 + p.m2 * p.r1 * p.r2;
-        let l22 = p.m2 * p.r2 * p.r2;
-        let (m_tt, m_oo) = if joint == 0 {
-            (l11, l22 + p.j2m + p.j2g)
-        } else {
-            (l22, l11 + p.j1m + p.j1g)
+        let coupled = RobotParams {
+            decoupled: false,
+            ..p.clone()
         };
+        let (l, _) = crate::coupled::link_matrices(&coupled, [0.0; 2]);
+        let o = 1 - joint;
         RattleArm {
             jm: crate::plant::motor_inertia(p, joint),
             h: p.joints[joint].h,
             eps,
-            m_tt,
-            m_to: l12,
-            m_oo,
+            m_tt: l[joint][joint],
+            m_to: l[0][1],
+            m_oo: l[o][o] + crate::plant::motor_inertia(p, o),
             other,
         }
     }
@@ -730,17 +747,7 @@ pub fn coupled_rattle(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) 
             0.0,
         )
     };
-    let verdict = if rho < 1.0 - err {
-        if drift_neutral {
-            RattleVerdict::StableButNeutralDrift
-        } else {
-            RattleVerdict::Stable
-        }
-    } else if rho > 1.0 + err {
-        RattleVerdict::Unstable
-    } else {
-        RattleVerdict::Undecided
-    };
+    let verdict = RattleVerdict::of(rho, err, drift_neutral);
     let peak = -x[0];
     let frequency = std::f64::consts::PI / t_half;
     // The link's motion is no longer a triangle wave: its fundamental over the period
@@ -868,6 +875,31 @@ pub(crate) fn stepped_arm(
         }
     }
     (qt, vt, wo)
+}
+
+/// Asserts that the orbit through `state`, `other` (as [`stepped_arm`] takes them) of
+/// frequency `frequency` returns to itself in the stepped arm: 0.1 ms after the period's
+/// closing impact, nearly the state after it (velocities within 0.5 % of the link's, the
+/// link within 0.5 % of `peak`).
+#[cfg(test)]
+pub(crate) fn assert_returns_in_stepped_arm(
+    arm: &RattleArm,
+    c: &VscParams,
+    state: [f64; 3],
+    other: [f64; 2],
+    frequency: f64,
+    peak: f64,
+) {
+    let ([q0, v0, _], [_, wo0]) = (state, other);
+    let period = 2.0 * std::f64::consts::PI / frequency;
+    let (qt, vt, wo) = stepped_arm(arm, c, state, other, period + 1e-4);
+    let scale = v0.abs();
+    assert!((vt - v0).abs() < 5e-3 * scale, "link velocity {vt} vs {v0}");
+    assert!((wo - wo0).abs() < 5e-3 * scale, "other joint {wo} vs {wo0}");
+    assert!(
+        (qt - (q0 + v0 * 1e-4)).abs() < 5e-3 * peak,
+        "link {qt} vs {q0}"
+    );
 }
 
 #[cfg(test)]
@@ -1112,17 +1144,13 @@ mod tests {
             r.frequency,
             seed.frequency
         );
-        let [q0, v0, _] = r.state;
-        let [_, wo0] = r.other_state.unwrap();
-        let period = 2.0 * std::f64::consts::PI / r.frequency;
-        let (qt, vt, wo) = stepped_arm(&arm, &c, r.state, r.other_state.unwrap(), period + 1e-4);
-        // 0.1 ms after the period's closing impact: nearly the state after it.
-        let scale = v0.abs();
-        assert!((vt - v0).abs() < 5e-3 * scale, "link velocity {vt} vs {v0}");
-        assert!((wo - wo0).abs() < 5e-3 * scale, "other joint {wo} vs {wo0}");
-        assert!(
-            (qt - (q0 + v0 * 1e-4)).abs() < 5e-3 * r.peak,
-            "link {qt} vs {q0}"
+        assert_returns_in_stepped_arm(
+            &arm,
+            &c,
+            r.state,
+            r.other_state.unwrap(),
+            r.frequency,
+            r.peak,
         );
     }
 }

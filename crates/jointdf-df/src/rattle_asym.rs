@@ -166,12 +166,8 @@ fn solve<const N: usize>(map: FullMap<N>, x0: [f64; N], scale: [f64; N]) -> Opti
 fn verdict(rho: f64, err: f64, margin: f64) -> RattleVerdict {
     if margin > -1e-4 {
         RattleVerdict::Undecided
-    } else if rho < 1.0 - err {
-        RattleVerdict::Stable
-    } else if rho > 1.0 + err {
-        RattleVerdict::Unstable
     } else {
-        RattleVerdict::Undecided
+        RattleVerdict::of(rho, err, false)
     }
 }
 
@@ -375,7 +371,7 @@ pub fn coupled_asym_rattle(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rattle::{rattles_in_play, som, stepped_arm, stepped_joint};
+    use crate::rattle::{assert_returns_in_stepped_arm, rattles_in_play, som, stepped_joint};
 
     fn joint(eps: f64) -> RattleJoint {
         RattleJoint {
@@ -509,18 +505,8 @@ mod tests {
             "{r:?} vs {sym:?}"
         );
         assert!((r.frequency / sym.frequency - 1.0).abs() < 1e-6);
-        let [q0, v0, _] = r.state;
-        let [_, wo0] = r.other_state.unwrap();
-        let period = 2.0 * std::f64::consts::PI / r.frequency;
-        let (qt, vt, wo) = stepped_arm(&arm, &c, r.state, r.other_state.unwrap(), period + 1e-4);
-        let scale = v0.abs();
-        assert!((vt - v0).abs() < 5e-3 * scale, "link velocity {vt} vs {v0}");
-        assert!((wo - wo0).abs() < 5e-3 * scale, "other joint {wo} vs {wo0}");
         let peak = 0.5 * r.amplitude * std::f64::consts::PI.powi(2) / 4.0;
-        assert!(
-            (qt - (q0 + v0 * 1e-4)).abs() < 5e-3 * peak,
-            "link {qt} vs {q0}"
-        );
+        assert_returns_in_stepped_arm(&arm, &c, r.state, r.other_state.unwrap(), r.frequency, peak);
     }
 
     /// No orbit with an unsaturated part beyond the SOM eps 0.5 family's edge: 240 seeds

@@ -2,7 +2,6 @@
 //! coupled case's joint on the coupled arm (issue 17); the periodic-impact (rattle)
 //! orbits of a backlash joint under a VSC inside the play, which no DF represents.
 
-use jointdf_df::plant::{link_inertia, motor_inertia};
 use jointdf_df::rattle::{
     Rattle, RattleArm, RattleJoint, coupled_rattle, rattles_in_play, rattles_seen,
 };
@@ -260,12 +259,7 @@ pub(super) fn predict_rattle_case(case: &Case) -> Result<RattlePrediction, Strin
     };
     let p = case.robot_params()?;
     let k = case.joint - 1;
-    let joint = RattleJoint {
-        jm: motor_inertia(&p, k),
-        jl: link_inertia(&p, k),
-        h: p.joints[k].h,
-        eps,
-    };
+    let joint = RattleJoint::from_robot(&p, k, eps);
     let mut model = RattleModel {
         model: "periodic_impact",
         motor_inertia: joint.jm,

@@ -536,14 +536,7 @@ impl<M: Spec> Harness<M> {
                 accepted = false;
                 continue;
             };
-            let x = match val {
-                Val::R(x) => Some(x),
-                Val::I(i) => Some(f64::from(i)),
-                Val::B(_) => None,
-            };
-            if let Some(x) = x
-                && !(x.is_finite() && v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m))
-            {
+            if !in_declared_range(v, val) {
                 accepted = false;
                 continue;
             }

@@ -206,14 +206,14 @@ impl Sys<'_> {
             // nothing would never cross again (CVode ignores a root at its start), so
             // the indicators cross a rounding margin beyond 0, where the torque has the
             // sign that ends the stick or the contact.
-            let margin = 16.0 * f64::EPSILON * (self.tau[i].abs() + d.hold[i].abs() + jc.fs);
+            let margin = || 16.0 * f64::EPSILON * (self.tau[i].abs() + d.hold[i].abs() + jc.fs);
             let (g0, g1) = match self.modes[i] {
                 JointMode::SlidingPos => (x[IDQ + i], 1.0),
                 JointMode::SlidingNeg => (-x[IDQ + i], 1.0),
-                JointMode::Stuck => (jc.fs - d.hold[i].abs() + margin, 1.0),
+                JointMode::Stuck => (jc.fs - d.hold[i].abs() + margin(), 1.0),
                 JointMode::Free => (jc.half_h - x[ID + i], jc.half_h + x[ID + i]),
-                JointMode::ContactPos => (d.hold[i] + margin, 1.0),
-                JointMode::ContactNeg => (-d.hold[i] + margin, 1.0),
+                JointMode::ContactPos => (d.hold[i] + margin(), 1.0),
+                JointMode::ContactNeg => (-d.hold[i] + margin(), 1.0),
                 JointMode::Rigid | JointMode::Flexible => (1.0, 1.0),
             };
             g[2 * i] = g0;
