@@ -3,7 +3,9 @@
 #
 # 1. checks the prerequisites and stops at once, with one line saying what to install,
 #    when one is missing;
-# 2. creates or updates .venv (at the repository root) from tests/requirements.txt,
+# 2. exports OMSIMULATOR and FMUCHECK from ../shared/tools/install.sh when that folder
+#    exists (the OMSimulator and fmuCheck tests skip without them);
+#    creates or updates .venv (at the repository root) from tests/requirements.txt,
 #    reinstalling only when that file (or the Python version) changed;
 # 3. runs, in this order: the tests of the prerequisite checks (scripts/test_prereq.sh),
 #    cargo fmt --check, cargo clippy -D warnings, the FMU build,
@@ -38,6 +40,24 @@ valgrind_ok=0
 have_valgrind && valgrind_ok=1
 [ "$valgrind_ok" -eq 1 ] || [ -z "${CI:-}" ] || need valgrind
 need python "the tests need"
+
+# ---------------------------------------------------------- third-party FMI tools
+# OMSimulator and the FMU Compliance Checker (tests/test_omsimulator.py,
+# tests/test_fmucheck.py; they skip, naming the variable, when it is unset): unpacked
+# from ../shared/tools when that folder exists and the variables are not set already.
+tools="$repo/../shared/tools"
+if [ -z "${OMSIMULATOR:-}" ] && [ -z "${FMUCHECK:-}" ] && [ -f "$tools/install.sh" ]; then
+    eval "$(bash "$tools/install.sh")" || die "could not unpack the FMI tools of $tools"
+fi
+if [ -n "${OMSIMULATOR:-}" ]; then
+    "$OMSIMULATOR" --version >/dev/null 2>&1 \
+        || die "OMSimulator ($OMSIMULATOR) does not run: apt-get install -y libicu72 libstdc++6"
+    export OMSIMULATOR
+fi
+if [ -n "${FMUCHECK:-}" ]; then
+    "$FMUCHECK" -v >/dev/null 2>&1 || die "fmuCheck ($FMUCHECK) does not run"
+    export FMUCHECK
+fi
 
 # ------------------------------------------------------------------------- venv
 # Reused while it runs the same Python as $python; reinstalled when

@@ -19,9 +19,9 @@ What each tool's master computes, and so the tolerance of each comparison:
   every connection at 0 (the robot gets no torque over the first step) and labels each
   row with the time before the step: row k holds q at t_{k+1}. Compared with jointdf's
   Jacobi at the matching time, within 1e-3 rad (the first step's missing torque).
-- **OMSimulator** cannot be installed here (PyPI's `omsimulator` downloads its binary at
-  install time, from outside the registries); its annotation is checked as XML
-  (structure and values) by `test_annotations_of_each_tool`.
+- **OMSimulator** (not on the registries; `../shared/tools`): tests/test_omsimulator.py
+  runs the export of every scenario; its annotation's structure and values are checked
+  here by `test_annotations_of_each_tool`.
 
 Every SSD (and nothing else in the archive is XML) validates against the SSP 1.0 schemas
 that fmpy ships (fmpy/ssp/schema), with lxml.
@@ -135,10 +135,17 @@ def test_one_parameter_set_with_every_value(jointdf, tmp_path):
 def test_annotations_of_each_tool(jointdf, tmp_path):
     scen = tomllib.loads((SCENARIOS_DIR / "rigid_fom_vsc.toml").read_text())
     root = ssd_root(export(jointdf, "rigid_fom_vsc", tmp_path))
-    # OMSimulator: the system's org.openmodelica annotation with its fixed-step master
+    # OMSimulator: under the root only what its reader accepts ("wrong xml schema
+    # detected" otherwise), and the system's first annotation (the only one it reads)
+    # org.openmodelica, with its fixed-step master; jointdf's own after it
+    assert {etree.QName(el).localname for el in root} <= {
+        "System", "Units", "Enumerations", "DefaultExperiment"}
     (system,) = root.iterfind("ssd:System", SSD_NS)
-    (ann,) = system.iterfind("ssd:Annotations/ssc:Annotation", SSD_NS)
+    ann, own = system.iterfind("ssd:Annotations/ssc:Annotation", SSD_NS)
     assert ann.get("type") == "org.openmodelica"
+    assert own.get("type") == "org.jointdf.master"
+    (mine,) = own
+    assert float(mine.get("step")) == scen["step"] and mine.get("algorithm") == scen["master"]
     (master,) = ann.iterfind("oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster", SSD_NS)
     assert master.get("description") == "oms-ma"
     assert float(master.get("stepSize")) == scen["step"]

@@ -19,8 +19,11 @@
 //!   `oms:FixedStepMaster stepSize`), without which OMSimulator refuses to load the system;
 //! - the DefaultExperiment's `com.opensimulationplatform` annotation
 //!   (`osp:Algorithm/osp:FixedStepAlgorithm baseStepSize`), libcosim's fixed-step master;
-//! - the document's `org.jointdf.master` annotation: step, master and loop mode of the
-//!   scenario (what the harness would run).
+//! - the system's `org.jointdf.master` annotation, after OMSimulator's (which reads only
+//!   the first annotation of a system): step, master and loop mode of the scenario (what
+//!   the harness would run). Not on the root element: OMSimulator refuses an SSD whose
+//!   root holds anything but `ssd:System`, `ssd:Units`, `ssd:Enumerations` and
+//!   `ssd:DefaultExperiment` ("wrong xml schema detected").
 //!
 //! Every namespace is declared on the root element: libcosim's parser reads an
 //! `xmlns:` attribute inside an annotation as one more child element (and fails with
@@ -234,6 +237,9 @@ pub fn system_structure(fmus: &Fmus, sc: &Scenario) -> Result<String, Error> {
           </oms:SimulationInformation>
         </oms:Annotations>
       </ssc:Annotation>
+      <ssc:Annotation type="org.jointdf.master">
+        <jointdf:Master step="{h:e}" algorithm="{master}" loop="{lp}" connectionOrder="as listed, propagated before every component steps"/>
+      </ssc:Annotation>
     </ssd:Annotations>
   </ssd:System>
   <ssd:DefaultExperiment startTime="{t0:e}" stopTime="{t1:e}">
@@ -245,11 +251,6 @@ pub fn system_structure(fmus: &Fmus, sc: &Scenario) -> Result<String, Error> {
       </ssc:Annotation>
     </ssd:Annotations>
   </ssd:DefaultExperiment>
-  <ssd:Annotations>
-    <ssc:Annotation type="org.jointdf.master">
-      <jointdf:Master step="{h:e}" algorithm="{master}" loop="{lp}" connectionOrder="as listed, propagated before every component steps"/>
-    </ssc:Annotation>
-  </ssd:Annotations>
 </ssd:SystemStructureDescription>
 "#,
         name = esc(&name),

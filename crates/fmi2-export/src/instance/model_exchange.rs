@@ -1,12 +1,12 @@
 //! The Model Exchange calls of an [`Instance`] (FMI 2.0 sec. 3.2): modes, time and
-//! states set by the importer, derivatives, event indicators and the event update, and
-//! fmi2GetDirectionalDerivative (both interfaces). The same rules as the Co-Simulation
-//! calls: the interface and the phase are checked first, then every argument, and a
+//! states set by the importer, derivatives, event indicators and the event update
+//! (fmi2GetDirectionalDerivative is in `directional.rs`). The same rules as the
+//! Co-Simulation calls: the interface and the phase are checked first, then every argument, and a
 //! refused call changes nothing.
 
 use super::Phase::*;
 use super::{CAT_EVENTS, FmiError, FmiResult, Instance, Interface, Phase, Status, allowed};
-use crate::model::{Causality, EventUpdate, Events, Kind, Model, ModelExchangeInfo, Value};
+use crate::model::{EventUpdate, Events, Kind, Model, ModelExchangeInfo};
 
 /// The continuous-state vector of `M`: for each variable that is the derivative of a
 /// state (`derivative_of`), in table order, the value references (state, derivative).
@@ -67,7 +67,7 @@ fn info<M: Model>() -> &'static ModelExchangeInfo {
     M::model_exchange().unwrap_or(&NONE)
 }
 
-fn check_len(function: &str, what: &str, n: usize, expected: usize) -> FmiResult<()> {
+pub(super) fn check_len(function: &str, what: &str, n: usize, expected: usize) -> FmiResult<()> {
     if n == expected {
         Ok(())
     } else {
@@ -78,7 +78,7 @@ fn check_len(function: &str, what: &str, n: usize, expected: usize) -> FmiResult
 }
 
 /// Refuses a value the model computed that is not finite (as fmi2GetReal does).
-fn check_finite(function: &str, what: &str, x: &[f64]) -> FmiResult<()> {
+pub(super) fn check_finite(function: &str, what: &str, x: &[f64]) -> FmiResult<()> {
     match x.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => Err(FmiError::error(format!(
@@ -99,7 +99,7 @@ impl<M: Model> Instance<M> {
     /// Runs `f` on the model as it stands now; in initialization mode on a copy initialized
     /// as fmi2ExitInitializationMode would (the values of the initialization), which is
     /// dropped afterwards. The outputs are brought up to date first.
-    fn on_current_model<R>(
+    pub(super) fn on_current_model<R>(
         &mut self,
         function: &str,
         f: impl FnOnce(&mut M) -> Result<R, String>,
@@ -293,60 +293,5 @@ impl<M: Model> Instance<M> {
                 n[i]
             ))),
         }
-    }
-
-    /// fmi2GetDirectionalDerivative (both interfaces): knowns are states or inputs,
-    /// unknowns derivatives or outputs, all Reals; the seed finite.
-    pub fn directional_derivative(
-        &mut self,
-        unknowns: &[u32],
-        knowns: &[u32],
-        dv_known: &[f64],
-        dv_unknown: &mut [f64],
-    ) -> FmiResult<()> {
-        const F: &str = "fmi2GetDirectionalDerivative";
-        if !M::model_exchange().is_some_and(|i| i.provides_directional_derivative) {
-            return Err(FmiError::error(format!(
-                "{F} is not supported by this FMU: providesDirectionalDerivative is false"
-            )));
-        }
-        self.require(F, allowed::DIRECTIONAL)?;
-        check_len(F, "dvKnown", dv_known.len(), knowns.len())?;
-        check_len(F, "dvUnknown", dv_unknown.len(), unknowns.len())?;
-        let layout = state_layout::<M>().map_err(|m| FmiError::error(format!("{F}: {m}")))?;
-        let vars = M::variables();
-        let role = |vr: u32, known: bool| -> FmiResult<()> {
-            let var = self.lookup(F, vr)?;
-            let ok = matches!(var.value, Value::Real(_))
-                && if known {
-                    var.causality == Causality::Input || layout.iter().any(|&(s, _)| s == vr)
-                } else {
-                    var.causality == Causality::Output || var.derivative_of.is_some()
-                };
-            if ok {
-                Ok(())
-            } else {
-                Err(FmiError::error(format!(
-                    "{F}: \"{}\" (value reference {vr}) cannot be {}",
-                    vars[vr as usize].name,
-                    if known {
-                        "a known: knowns are Real states or inputs"
-                    } else {
-                        "an unknown: unknowns are Real derivatives or outputs"
-                    }
-                )))
-            }
-        };
-        for &vr in knowns {
-            role(vr, true)?;
-        }
-        for &vr in unknowns {
-            role(vr, false)?;
-        }
-        check_finite(F, "dvKnown", dv_known)?;
-        self.on_current_model(F, |m| {
-            m.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
-        })?;
-        check_finite(F, "dvUnknown", dv_unknown)
     }
 }
