@@ -93,6 +93,8 @@ pub mod fourier;
 pub mod ode_flow;
 pub mod sampled;
 pub mod shoot;
+pub mod stick_slip;
+pub mod stick_slip_orbit;
 
 pub use floquet::Multipliers;
 pub use fourier::{Fundamental, fundamental};
