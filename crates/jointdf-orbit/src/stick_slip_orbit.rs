@@ -37,6 +37,19 @@ use crate::shoot::{Flow, FlowError, Problem, Settings, Stop, shoot};
 use crate::stick_slip::{Mode, Segment, State, StickSlipLoop};
 use nalgebra::Complex;
 
+/// Why the map from a breakaway has no next breakaway.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapEnd {
+    /// A slip did not stop within `max_slip`: the joint creeps to the reference (or
+    /// away) without sticking again.
+    SlipsOn,
+    /// The joint stuck and did not break away within `max_dwell` (or cannot: no integral
+    /// action, `Fs` beyond the torque limit, stuck at the reference).
+    StuckForever,
+    /// More than 8 slips without sticking.
+    TooManySlips,
+}
+
 /// The map from one breakaway to the next.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HalfMap {
@@ -179,20 +192,21 @@ impl StickSlipLoop {
     }
 
     /// From a breakaway state (its slip towards `sgn(hold)`) to the next breakaway, by
-    /// the exact flow. `None`: a slip that does not stop, a stick that does not end, more
-    /// than 8 slips.
-    pub fn half_map(&self, x: &State) -> Option<HalfMap> {
+    /// the exact flow; else how the motion ended ([`MapEnd`]).
+    pub fn half_map(&self, x: &State) -> Result<HalfMap, MapEnd> {
         let mut segments = Vec::new();
         let (mut slip, mut slips) = (0.0, 0);
         let h = self.hold(x);
         if h == 0.0 {
-            return None;
+            return Err(MapEnd::StuckForever);
         }
         let mut s = -h.signum();
         let mut x = *x;
         while slips < 8 {
             slips += 1;
-            let (xs, t) = self.run(Mode::Slip(s), &x, self.numerics.max_slip, &mut segments)?;
+            let (xs, t) = self
+                .run(Mode::Slip(s), &x, self.numerics.max_slip, &mut segments)
+                .ok_or(MapEnd::SlipsOn)?;
             slip += t;
             x = xs;
             x[2] = 0.0;
@@ -201,8 +215,10 @@ impl StickSlipLoop {
                 s = -h.signum();
                 continue;
             }
-            let (xb, dwell) = self.run(Mode::Stuck, &x, self.numerics.max_dwell, &mut segments)?;
-            return Some(HalfMap {
+            let (xb, dwell) = self
+                .run(Mode::Stuck, &x, self.numerics.max_dwell, &mut segments)
+                .ok_or(MapEnd::StuckForever)?;
+            return Ok(HalfMap {
                 x: xb,
                 slip,
                 dwell,
@@ -210,14 +226,14 @@ impl StickSlipLoop {
                 segments,
             });
         }
-        None
+        Err(MapEnd::TooManySlips)
     }
 
     /// `P(u) = -H(u)` on the unknowns, with the half map.
-    pub fn symmetric_map(&self, u: &[f64]) -> Option<(Vec<f64>, HalfMap)> {
-        let hm = self.half_map(&self.breakaway_state(u)?)?;
+    pub fn symmetric_map(&self, u: &[f64]) -> Result<(Vec<f64>, HalfMap), MapEnd> {
+        let hm = self.half_map(&self.breakaway_state(u).ok_or(MapEnd::StuckForever)?)?;
         let v = self.unknowns(&hm.x).iter().map(|v| -v).collect();
-        Some((v, hm))
+        Ok((v, hm))
     }
 }
 
@@ -232,7 +248,7 @@ impl Flow for MapFlow<'_> {
         self.0
             .symmetric_map(u)
             .map(|(v, _)| v)
-            .ok_or_else(|| FlowError(format!("no next breakaway from {u:?}")))
+            .map_err(|e| FlowError(format!("no next breakaway from {u:?}: {e:?}")))
     }
     fn autonomous(&self) -> bool {
         false
@@ -251,14 +267,14 @@ pub fn predict(lp: &StickSlipLoop, s: &StickSlipSettings) -> StickSlipPrediction
     let grid: Vec<f64> = (0..s.points)
         .map(|k| s.e_min * (s.e_max / s.e_min).powf(k as f64 / (s.points - 1).max(1) as f64))
         .collect();
-    let g: Vec<Option<f64>> = grid
+    let g: Vec<Result<f64, MapEnd>> = grid
         .iter()
         .map(|&e| lp.symmetric_map(&seed(e)).map(|(v, _)| v[0] - e))
         .collect();
-    let small_step_ratio = g[0].map(|g0| -(g0 + grid[0]) / grid[0]);
+    let small_step_ratio = g[0].ok().map(|g0| -(g0 + grid[0]) / grid[0]);
     let mut orbits: Vec<StickSlipOrbit> = Vec::new();
     for k in 1..grid.len() {
-        let (Some(a), Some(b)) = (g[k - 1], g[k]) else {
+        let (Ok(a), Ok(b)) = (g[k - 1], g[k]) else {
             continue;
         };
         if a.signum() == b.signum() {
@@ -286,7 +302,7 @@ pub fn predict(lp: &StickSlipLoop, s: &StickSlipSettings) -> StickSlipPrediction
     }
 }
 
-fn no_orbit_reason(lp: &StickSlipLoop, ratio: Option<f64>, g: &[Option<f64>]) -> String {
+fn no_orbit_reason(lp: &StickSlipLoop, ratio: Option<f64>, g: &[Result<f64, MapEnd>]) -> String {
     if lp.pid.ki == 0.0 {
         return "no integral action: the joint stays stuck at its first stop".into();
     }
@@ -296,8 +312,11 @@ fn no_orbit_reason(lp: &StickSlipLoop, ratio: Option<f64>, g: &[Option<f64>]) ->
             lp.fs, lp.pid.tau_max
         );
     }
-    if g.iter().all(Option::is_none) {
-        return "the map failed on the whole scan (a slip that does not stop)".into();
+    if let Some(Err(e)) = g.first().filter(|_| g.iter().all(Result::is_err)) {
+        return format!(
+            "no next breakaway from any e_b of the scan ({e:?}): the joint creeps to the \
+             reference in one slip and stays there, the motion converges without stick-slip"
+        );
     }
     match ratio {
         Some(r) if r.abs() < 1.0 => format!(
@@ -345,7 +364,7 @@ pub fn solve(lp: &StickSlipLoop, u0: &[f64], s: &StickSlipSettings) -> Option<St
         Stability::Undecided
     };
     let x = lp.breakaway_state(&o.x0)?;
-    let hm = lp.half_map(&x)?;
+    let hm = lp.half_map(&x).ok()?;
     let half = hm.slip + hm.dwell;
     let et = sample(lp, &hm.segments, half, s.samples, 1);
     let eo = sample(lp, &hm.segments, half, s.samples, 4);
