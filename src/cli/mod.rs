@@ -4,5 +4,6 @@ pub mod df;
 pub mod predict;
 pub mod rattle;
 pub mod simulate;
+pub mod stick_slip;
 pub mod study;
 pub mod sweep;

@@ -40,6 +40,7 @@ use crate::cli::df::{
     cell, describe_controller, describe_plant, print_json, short_plant, write_or_fail,
 };
 use crate::cli::rattle::{RattlePrediction, predict_rattle};
+use crate::cli::stick_slip::{StickSlipPrediction, predict_stick_slip, print_stick_slip};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -102,6 +103,12 @@ pub struct Args {
     /// offsets that holds the cycle. The model has no hold of the torque.
     #[arg(long)]
     pub rattle: bool,
+    /// Also the stick-slip (hunting) orbits of a friction joint with stiction under a
+    /// PID (the map between breakaways, exact piecewise-linear flow; with --coupled the
+    /// arm linearized at the references 0, the other joint under the default PID), or
+    /// why there is none. Continuous time: no hold of the torque.
+    #[arg(long)]
+    pub stick_slip: bool,
 }
 
 /// The other joint's controller of a coupled prediction: as in the study's coupled cases
@@ -135,6 +142,9 @@ struct Out<'a> {
     /// With --rattle: the rattle orbits and their model.
     #[serde(skip_serializing_if = "Option::is_none")]
     rattle: Option<&'a RattlePrediction>,
+    /// With --stick-slip: the stick-slip orbits and their model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stick_slip: Option<&'a StickSlipPrediction>,
 }
 
 fn default_bounds(plant: &PlantDf) -> Bounds {
@@ -219,6 +229,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
     } else {
         None
     };
+    let stick_slip = if args.stick_slip {
+        stick_slip_of(&args, &controller)?
+    } else {
+        None
+    };
     let preds = match &coupled {
         Some(c) => predict_coupled_with(&controller, c, bounds, &opts),
         None => predict_with(&controller, &plant, bounds, &opts),
@@ -241,6 +256,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
             comm_step: coupled.as_ref().map(|_| step),
             prediction: &preds,
             rattle: rattle.as_ref(),
+            stick_slip: stick_slip.as_ref(),
         })?;
     } else {
         println!(
@@ -305,11 +321,36 @@ pub fn run(args: Args) -> Result<(), Failure> {
     {
         print_rattle(r);
     }
+    if !args.json
+        && let Some(r) = &stick_slip
+    {
+        print_stick_slip(r);
+    }
     if let Some(path) = &args.svg {
         let svg = overlay(&controller, &plant, bounds, &preds, args.plant_params.joint);
         write_or_fail(path, svg)?;
     }
     Ok(())
+}
+
+/// With --stick-slip: the orbits of the friction joint under its PID.
+fn stick_slip_of(
+    args: &Args,
+    controller: &ControllerDf,
+) -> Result<Option<StickSlipPrediction>, Failure> {
+    if args.plant != "friction" {
+        return Err(Failure::usage(format!(
+            "--stick-slip: the stick-slip model is for --plant friction, not {}",
+            args.plant
+        )));
+    }
+    let (robot, joint) = build_robot(&args.plant, &args.plant_params, !args.coupled)?;
+    let other = args
+        .coupled
+        .then(|| other_controller(controller, args.other_same));
+    predict_stick_slip(&robot, joint, controller, other.as_ref())
+        .map(Some)
+        .map_err(|e| Failure::usage(format!("--stick-slip: {e}")))
 }
 
 /// The rattle orbits as a table.

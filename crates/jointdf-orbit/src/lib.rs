@@ -45,6 +45,11 @@
 //! it attracts). A cycle locked to `N` steps is a fixed point of the `N`-step map
 //! ([`Problem::Period`]).
 //!
+//! The stick-slip orbits ([`stick_slip`], [`stick_slip_orbit`]): a friction joint with
+//! stiction under a PID, the flow piecewise linear and exact between events, the orbit a
+//! fixed point of the half map between breakaways (Newton by [`shoot`] on the map as a
+//! flow, its multipliers), or no orbit with the step ratio of the map.
+//!
 //! # What the tests prove (tests/)
 //!
 //! * `linear.rs`: on the forced damped oscillator the period-map orbit is the closed-form
@@ -72,6 +77,12 @@
 //!   gravity, and decoupled); the sampled loop tends to it at first order in the step;
 //!   the coupled case's orbit (joint 2 flexible SOM-VSC, joint 1 rigid FOM-VSC) has the
 //!   period of the sampled loop at h = 20 us.
+//!
+//! * `stick_slip.rs`: the stick-slip flow against an RK4 stepping of the loop's ODE
+//!   written out in the test, the orbits (decoupled and coupled, Fs = 8) against the
+//!   fixed point of that stepped map, the dwell against its closed form, the multipliers
+//!   against the stepped map's derivative and contraction; Fs = Kc: no orbit, the same
+//!   step ratio at every amplitude.
 //!
 //! # Limits (the [`Stop`] reason says which)
 //!

@@ -1,0 +1,166 @@
+//! The stick-slip (hunting) orbits of a friction joint with stiction under a PID
+//! (jointdf-orbit `stick_slip_orbit`), as `jointdf predict --stick-slip` prints them; a
+//! serializable record, so that the study can take it as it is.
+
+use jointdf::charts::fmt_num;
+use jointdf_df::ControllerDf;
+use jointdf_orbit::stick_slip::StickSlipLoop;
+use jointdf_orbit::stick_slip_orbit::{StickSlipOrbit, StickSlipSettings, predict};
+use jointdf_physics::robot::RobotParams;
+use serde::Serialize;
+
+/// One symmetric stick-slip orbit.
+#[derive(Clone, Debug, Serialize)]
+pub struct StickSlipCycle {
+    /// Amplitude of the fundamental of e [rad] (the study's measure), its peak [rad].
+    pub amplitude: f64,
+    pub peak: f64,
+    /// Frequency [rad/s] and period [s].
+    pub frequency: f64,
+    pub period: f64,
+    /// Where the joint sticks (|e| there) [rad]; per half period the time stuck and
+    /// slipping [s] and the slips.
+    pub stick_position: f64,
+    pub dwell: f64,
+    pub slip: f64,
+    pub slips_per_half: usize,
+    /// The other joint's amplitude of the fundamental (0 decoupled).
+    pub other_amplitude: f64,
+    /// "stable", "unstable" or "undecided" (within the multipliers' error of 1);
+    /// `stable` true only for "stable".
+    pub verdict: &'static str,
+    pub stable: bool,
+    /// The half map's multipliers `[re, im]` (decreasing modulus), the largest modulus
+    /// and its error (two difference steps).
+    pub multipliers: Vec<[f64; 2]>,
+    pub max_multiplier: f64,
+    pub multiplier_error: f64,
+}
+
+impl From<&StickSlipOrbit> for StickSlipCycle {
+    fn from(o: &StickSlipOrbit) -> Self {
+        StickSlipCycle {
+            amplitude: o.amplitude,
+            peak: o.peak,
+            frequency: o.frequency,
+            period: o.period,
+            stick_position: o.stick_position,
+            dwell: o.dwell,
+            slip: o.slip,
+            slips_per_half: o.slips_per_half,
+            other_amplitude: o.other_amplitude,
+            verdict: o.stability.as_str(),
+            stable: o.stability == jointdf_orbit::stick_slip_orbit::Stability::Stable,
+            multipliers: o.multipliers.iter().map(|z| [z.re, z.im]).collect(),
+            max_multiplier: o.max_modulus,
+            multiplier_error: o.multiplier_error,
+        }
+    }
+}
+
+/// The stick-slip prediction of a friction case.
+#[derive(Clone, Debug, Serialize)]
+pub struct StickSlipPrediction {
+    /// "stick_slip_map" (decoupled: `J = L + J_M`) or "stick_slip_map_coupled_arm" (the
+    /// arm linearized at rest at the references 0, the other joint rigid under its PID).
+    /// Continuous time: no hold of the torque.
+    pub model: &'static str,
+    /// The mass matrix `[m_tt, m_to, m_oo]` [kg m^2] and the friction `[Kc, Bv, Fs]`.
+    pub mass_matrix: [f64; 3],
+    pub friction: [f64; 3],
+    pub cycles: Vec<StickSlipCycle>,
+    /// `H(e) / e` at the smallest stick position scanned (negative: alternating sides);
+    /// with Fs = Kc the geometric rate at which the steps shrink (|r| < 1) or grow.
+    pub small_step_ratio: Option<f64>,
+    /// Why there is no orbit (null when there is one).
+    pub no_orbit: Option<String>,
+}
+
+/// The stick-slip orbits of joint `k` (0 or 1) of `p` (a friction joint) under
+/// `controller` (a PID): decoupled when `other` is `None`, else on the coupled arm with
+/// the other joint rigid under `other` (a PID). `Err` says why the model does not apply.
+pub fn predict_stick_slip(
+    p: &RobotParams,
+    k: usize,
+    controller: &ControllerDf,
+    other: Option<&ControllerDf>,
+) -> Result<StickSlipPrediction, String> {
+    let ControllerDf::Pid(pid) = controller else {
+        return Err("not a PID: the stick-slip model is for a PID (its integral winds up)".into());
+    };
+    if p.g != 0.0 {
+        return Err("g != 0: the stick-slip model needs the odd loop of the horizontal arm".into());
+    }
+    let (lp, model) = match other {
+        None => (
+            StickSlipLoop::decoupled(p, k, pid.clone()),
+            "stick_slip_map",
+        ),
+        Some(ControllerDf::Pid(o)) => (
+            StickSlipLoop::coupled(p, k, pid.clone(), o.clone(), 0.0),
+            "stick_slip_map_coupled_arm",
+        ),
+        Some(_) => return Err("the other joint not under a PID: the model is for a PID".into()),
+    };
+    let r = predict(&lp, &StickSlipSettings::default());
+    Ok(StickSlipPrediction {
+        model,
+        mass_matrix: [lp.m_tt, lp.m_to, lp.m_oo],
+        friction: [lp.kc, lp.bv, lp.fs],
+        cycles: r.orbits.iter().map(StickSlipCycle::from).collect(),
+        small_step_ratio: r.small_step_ratio,
+        no_orbit: r.no_orbit,
+    })
+}
+
+/// The stick-slip orbits as a table.
+pub fn print_stick_slip(r: &StickSlipPrediction) {
+    let [m_tt, m_to, m_oo] = r.mass_matrix;
+    let [kc, bv, fs] = r.friction;
+    println!(
+        "# stick-slip orbits ({}: M [{}, {}; {}, {}] kg m^2, Kc {} N m, Bv {} N m s/rad, Fs {} N m; continuous time, no hold of the torque)",
+        r.model,
+        fmt_num(m_tt),
+        fmt_num(m_to),
+        fmt_num(m_to),
+        fmt_num(m_oo),
+        fmt_num(kc),
+        fmt_num(bv),
+        fmt_num(fs)
+    );
+    if let Some(why) = &r.no_orbit {
+        println!("no stick-slip orbit: {why}");
+        return;
+    }
+    println!(
+        "{:>11}{:>11}{:>11}{:>11}{:>11}{:>11}{:>11}{:>11}{:>11}",
+        "a [rad]",
+        "peak [rad]",
+        "w [rad/s]",
+        "T [s]",
+        "dwell [s]",
+        "slip [s]",
+        "verdict",
+        "mult.",
+        "error"
+    );
+    for c in &r.cycles {
+        let n = |x: f64| format!("{:>11}", fmt_num(x));
+        println!(
+            "{}{}{}{}{}{}{:>11}{}{}",
+            n(c.amplitude),
+            n(c.peak),
+            n(c.frequency),
+            n(c.period),
+            n(c.dwell),
+            n(c.slip),
+            c.verdict,
+            n(c.max_multiplier),
+            n(c.multiplier_error)
+        );
+    }
+    println!(
+        "# a: fundamental of e; dwell and slip per half period; mult.: the largest modulus \
+         of the half map's multipliers (breakaway to breakaway, e -> -e)"
+    );
+}
