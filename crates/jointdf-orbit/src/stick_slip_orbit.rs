@@ -282,13 +282,12 @@ pub fn predict(lp: &StickSlipLoop, s: &StickSlipSettings) -> StickSlipPrediction
         }
         // the secant root as the seed
         let e0 = grid[k - 1] - a * (grid[k] - grid[k - 1]) / (b - a);
-        if let Some(o) = solve(lp, &seed(e0), s) {
-            if !orbits
+        if let Some(o) = solve(lp, &seed(e0), s)
+            && !orbits
                 .iter()
                 .any(|p| (p.stick_position - o.stick_position).abs() <= 1e-6 * o.stick_position)
-            {
-                orbits.push(o);
-            }
+        {
+            orbits.push(o);
         }
     }
     orbits.sort_by(|a, b| b.amplitude.total_cmp(&a.amplitude));
@@ -344,7 +343,7 @@ pub fn solve(lp: &StickSlipLoop, u0: &[f64], s: &StickSlipSettings) -> Option<St
         t0: 0.0,
     };
     let o = shoot(&flow, &problem, u0, &s.newton);
-    if o.stop != Stop::Converged || !(o.x0[0] > 0.0) {
+    if o.stop != Stop::Converged || o.x0[0].is_nan() || o.x0[0] <= 0.0 {
         return None;
     }
     let mu = o.multipliers?;
