@@ -101,8 +101,6 @@ pub use model_exchange::{check_model_exchange, state_layout};
 pub use snapshot::Snapshot;
 pub use values::Typed;
 
-pub(crate) use errors::{Refusal, SetFailure};
-
 /// Where each group of calls is legal (the tables of sec. 4.2.4 and 3.2.3; the phases of
 /// one interface never occur in an instance of the other).
 pub mod allowed {
@@ -212,30 +210,6 @@ impl<M: Model> Instance<M> {
             log_on: [logging_on; LOG_CATEGORIES.len()],
             pending_logs: Vec::new(),
         }
-    }
-
-    /// An instance stepping (state stepComplete at time 0) around `model`, a model that
-    /// went through [`Model::initialize`]: what [`crate::parameters::retune`] sets on.
-    pub(crate) fn stepping(model: M) -> Self {
-        Self {
-            name: M::info().model_identifier.to_owned(),
-            model,
-            interface: Interface::CoSimulation,
-            phase: StepComplete,
-            time: 0.0,
-            start_time: 0.0,
-            stop_time: None,
-            last_successful_time: 0.0,
-            dirty: true,
-            log_on: [false; LOG_CATEGORIES.len()],
-            pending_logs: Vec::new(),
-        }
-    }
-
-    /// The model, its outputs brought up to date (as a get would).
-    pub(crate) fn into_model(mut self) -> M {
-        self.refresh();
-        self.model
     }
 
     pub fn phase(&self) -> Phase {

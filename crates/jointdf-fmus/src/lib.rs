@@ -16,8 +16,8 @@ pub const MAX_PARAMETER: f64 = 1e15;
 
 /// Refuses a Real parameter of model `M` whose magnitude exceeds [`MAX_PARAMETER`],
 /// naming it.
-pub(crate) fn check_magnitudes<M: fmi2_export::Model>(model: &M) -> Result<(), String> {
-    use fmi2_export::{Causality, Value};
+pub(crate) fn check_magnitudes<M: fmu_model::Model>(model: &M) -> Result<(), String> {
+    use fmu_model::{Causality, Value};
     for var in M::variables() {
         if let (Causality::Parameter, Value::Real(a)) = (var.causality, &var.value) {
             let x = (a.get)(model);
@@ -36,7 +36,7 @@ pub(crate) fn check_magnitudes<M: fmi2_export::Model>(model: &M) -> Result<(), S
 /// fmi2GetDirectionalDerivative from the partial derivatives of a model, by variable
 /// name: `dv_unknown[i] = sum_j partial(unknown_i, known_j) dv_known[j]` (the export layer
 /// has checked the references and the lengths).
-pub(crate) fn directional_from_partials<M: fmi2_export::Model>(
+pub(crate) fn directional_from_partials<M: fmu_model::Model>(
     unknowns: &[u32],
     knowns: &[u32],
     dv_known: &[f64],
@@ -65,7 +65,7 @@ pub struct FmuSpec {
 macro_rules! spec {
     ($model:ty, $lib:literal) => {
         FmuSpec {
-            model_identifier: <$model as fmi2_export::Model>::info().model_identifier,
+            model_identifier: <$model as fmu_model::Model>::info().model_identifier,
             lib_name: $lib,
             model_description: fmi2_export::description::model_description::<$model>,
             documentation: fmi2_export::description::documentation_html::<$model>,

@@ -1,8 +1,6 @@
 //! The PID FMU: one joint's saturated PID, for comparison with the VSCs.
 
-use fmi2_export::{
-    Causality::*, Events, Model, ModelExchangeInfo, ModelInfo, StepOutcome, Variable,
-};
+use fmu_model::{Causality::*, Events, Model, ModelExchangeInfo, ModelInfo, StepOutcome, Variable};
 use jointdf_physics::controllers::{ErrorSignals, Pid, PidParams};
 use serde::{Deserialize, Serialize};
 

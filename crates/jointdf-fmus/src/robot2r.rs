@@ -1,7 +1,7 @@
 //! The Robot2R FMU: the coupled 2R arm with per-joint friction, dynamic backlash or
 //! flexibility (MODEL.md sec. 1-2), on the physics of `jointdf_physics::robot`.
 
-use fmi2_export::{
+use fmu_model::{
     Causality::*, EventUpdate, Events, Model, ModelExchangeInfo, ModelInfo, StepOutcome, Variable,
 };
 use jointdf_physics::robot::{

@@ -1,8 +1,6 @@
 //! The VSC FMU: one joint's variable structure controller (MODEL.md sec. 3).
 
-use fmi2_export::{
-    Causality::*, Events, Model, ModelExchangeInfo, ModelInfo, StepOutcome, Variable,
-};
+use fmu_model::{Causality::*, Events, Model, ModelExchangeInfo, ModelInfo, StepOutcome, Variable};
 use jointdf_physics::controllers::{ErrorSignals, SurfaceOrder, VscParams};
 use serde::{Deserialize, Serialize};
 

@@ -18,7 +18,7 @@
 
 use std::path::PathBuf;
 
-use fmi2_export::{Model, ParamValue, ParameterError, ParameterInfo, with_parameters};
+use fmu_model::{Model, ParamValue, ParameterError, ParameterInfo, with_parameters};
 use jointdf::charts::{self, Family, fmt_num};
 use jointdf_df::map::{controller_map, plant_map_torque, plant_map_warm};
 use jointdf_df::plant::{link_inertia, motor_inertia};

@@ -542,7 +542,7 @@ pub fn short_plant(p: &PlantDf, joint: i64) -> String {
 
 /// The table row of parameter `name` of `M` (a name of the table: a typo is a bug here).
 fn info<M: Model>(name: &str) -> ParameterInfo {
-    fmi2_export::parameters::list::<M>()
+    fmu_model::parameters::list::<M>()
         .into_iter()
         .find(|p| p.name == name)
         .unwrap_or_else(|| panic!("{} has no parameter {name}", M::info().model_identifier))

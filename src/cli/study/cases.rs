@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use fmi2_export::{ParamValue, with_parameters};
+use fmu_model::{ParamValue, with_parameters};
 use jointdf::harness::{Joint, Scenario, Value};
 use jointdf_df::ControllerDf;
 use jointdf_df::plant::{link_inertia, motor_inertia};

@@ -82,7 +82,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
-use fmi2_export::Model;
+use fmu_model::Model;
 use jointdf::charts;
 use jointdf::classify;
 use jointdf::harness::{

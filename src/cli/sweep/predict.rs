@@ -2,10 +2,10 @@
 
 #[allow(unused_imports)]
 use super::*;
-use fmi2_export::{ParamValue, with_parameters};
+use fmu_model::{ParamValue, with_parameters};
 
 /// A fresh `M` with the parameters `values`, set through its variable table with the
-/// checks of fmi2Set* and fmi2ExitInitializationMode ([`fmi2_export::with_parameters`]):
+/// checks of fmi2Set* and fmi2ExitInitializationMode ([`fmu_model::with_parameters`]):
 /// names, types, declared ranges and the model's own validation.
 pub(crate) fn through_table<M: Model>(
     values: &BTreeMap<String, Value>,

@@ -1,9 +1,8 @@
-//! Why a call of [`Instance`](super::Instance) is refused: the reasons of a refused set
-//! as data ([`Refusal`], [`SetFailure`], also read by [`crate::parameters`]) and the
-//! messages the C layer logs, built out of line (the calls that succeed carry none of it).
+//! Why a call of [`Instance`](super::Instance) is refused: the messages the C layer logs
+//! (for a refused set, from the reasons as data of `fmu_model::values`), built out of line (the calls that succeed carry none of it).
 
 use crate::instance::FmiError;
-use crate::model::{Causality, Kind, Model, Variable};
+use crate::model::{Kind, Model, Variable};
 
 #[cold]
 #[inline(never)]
@@ -39,38 +38,7 @@ pub(super) fn wrong_type<M>(function: &str, vr: u32, var: &Variable<M>, kind: Ki
     ))
 }
 
-/// Why a value may not be assigned to a variable now (the checks of every fmi2Set*).
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) enum Refusal {
-    WrongType {
-        expected: Kind,
-        got: Kind,
-    },
-    /// An output or a local.
-    NotSettable(Causality),
-    FixedAfterInitialization,
-    /// A parameter set in Model Exchange's continuous-time mode (tunable ones may be set
-    /// in event mode only, FMI 2.0 sec. 3.2.3).
-    ParameterInContinuousTimeMode,
-    NotFinite(f64),
-    OutOfRange {
-        value: f64,
-        min: Option<f64>,
-        max: Option<f64>,
-    },
-}
-
-/// Why `Instance::try_set` changed nothing; `index` is the position in the call's arrays.
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) enum SetFailure {
-    UnknownReference(usize),
-    Refused {
-        index: usize,
-        refusal: Refusal,
-    },
-    /// The model's [`Model::retune`] refused the new tuning (its message).
-    Rejected(String),
-}
+pub(crate) use fmu_model::values::{Refusal, SetFailure};
 
 /// The message fmi2Set* logs for a refusal of `var` (value reference `vr`).
 #[cold]

@@ -6,38 +6,8 @@
 
 use super::Phase::*;
 use super::{CAT_EVENTS, FmiError, FmiResult, Instance, Interface, Phase, Status, allowed};
-use crate::model::{EventUpdate, Events, Kind, Model, ModelExchangeInfo};
-
-/// The continuous-state vector of `M`: for each variable that is the derivative of a
-/// state (`derivative_of`), in table order, the value references (state, derivative).
-/// An error names a derivative whose state does not exist, is no Real, or is already the
-/// state of another derivative.
-pub fn state_layout<M: Model>() -> Result<Vec<(u32, u32)>, String> {
-    let vars = M::variables();
-    let mut layout: Vec<(u32, u32)> = Vec::new();
-    for (d, var) in vars.iter().enumerate() {
-        let Some(state) = var.derivative_of else {
-            continue;
-        };
-        let s = vars.iter().position(|v| v.name == state).ok_or_else(|| {
-            format!(
-                "\"{}\": derivative of \"{state}\", no such variable",
-                var.name
-            )
-        })?;
-        if vars[s].value.kind() != Kind::Real || var.value.kind() != Kind::Real {
-            return Err(format!(
-                "\"{}\" and its state \"{state}\" must both be Reals",
-                var.name
-            ));
-        }
-        if layout.iter().any(|&(x, _)| x as usize == s) {
-            return Err(format!("\"{state}\" is the state of two derivatives"));
-        }
-        layout.push((s as u32, d as u32));
-    }
-    Ok(layout)
-}
+use crate::model::{EventUpdate, Events, Model, ModelExchangeInfo};
+pub use fmu_model::layout::state_layout;
 
 /// `M`'s Model Exchange declaration, checked against its variable table: the number of
 /// states is that of the derivatives of the table. What fmi2Instantiate checks before it

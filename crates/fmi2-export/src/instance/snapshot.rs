@@ -2,7 +2,6 @@
 
 use super::Phase::{self, *};
 use super::{Interface, Model};
-use crate::model::Value;
 
 /// A saved FMU state: everything that determines the future of the instance.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -60,20 +59,7 @@ impl<M: Model> Snapshot<M> {
         {
             return Err(format!("time = {t} is after stopTime = {stop}"));
         }
-        for var in M::variables().iter().filter(|v| v.value.settable()) {
-            let x = match &var.value {
-                Value::Real(a) => (a.get)(&self.model),
-                Value::Integer(a) => f64::from((a.get)(&self.model)),
-                _ => continue,
-            };
-            let in_range = var.min.is_none_or(|m| x >= m) && var.max.is_none_or(|m| x <= m);
-            if !(x.is_finite() && in_range) {
-                return Err(format!(
-                    "\"{}\" = {x} is not a value it can be set to",
-                    var.name
-                ));
-            }
-        }
+        fmu_model::values::check_settable_values(&self.model)?;
         let initialized = self.phase.initialized() || self.phase == Terminated;
         self.model.validate_restored(initialized)
     }

@@ -8,26 +8,8 @@ use super::errors::{
 };
 use super::{FmiError, FmiResult, Instance, allowed};
 use crate::model::{Access, Causality, Kind, Model, Value, Variability, Variable};
-
-/// A typed value passed to [`Instance::set`].
-#[derive(Clone, Debug, PartialEq)]
-pub enum Typed {
-    Real(f64),
-    Integer(i32),
-    Boolean(bool),
-    String(String),
-}
-
-impl Typed {
-    fn kind(&self) -> Kind {
-        match self {
-            Typed::Real(_) => Kind::Real,
-            Typed::Integer(_) => Kind::Integer,
-            Typed::Boolean(_) => Kind::Boolean,
-            Typed::String(_) => Kind::String,
-        }
-    }
-}
+pub use fmu_model::values::Typed;
+use fmu_model::values::{self, Stage};
 
 impl<M: Model> Instance<M> {
     #[inline]
@@ -203,47 +185,16 @@ impl<M: Model> Instance<M> {
 
     /// The checks of [`check_set`](Self::check_set), with the reason of a refusal as data.
     fn check_value(&self, var: &Variable<M>, value: &Typed) -> Result<bool, Refusal> {
-        if var.value.kind() != value.kind() {
-            return Err(Refusal::WrongType {
-                expected: var.value.kind(),
-                got: value.kind(),
-            });
+        values::check_value(var, value, self.stage())
+    }
+
+    /// The stage of the parameter rules (`fmu_model::values::Stage`) in this phase.
+    fn stage(&self) -> Stage {
+        match self.phase {
+            StepComplete | EventMode => Stage::Stepping,
+            ContinuousTimeMode => Stage::ContinuousTime,
+            _ => Stage::Setup,
         }
-        let retune = match (var.causality, self.phase) {
-            (Causality::Output | Causality::Local, _) => {
-                return Err(Refusal::NotSettable(var.causality));
-            }
-            (Causality::Parameter, StepComplete | EventMode)
-                if var.variability != Variability::Tunable =>
-            {
-                return Err(Refusal::FixedAfterInitialization);
-            }
-            (Causality::Parameter, ContinuousTimeMode) => {
-                return Err(Refusal::ParameterInContinuousTimeMode);
-            }
-            (Causality::Parameter, StepComplete | EventMode) => true,
-            _ => false,
-        };
-        let numeric = match value {
-            Typed::Real(x) => Some(*x),
-            Typed::Integer(i) => Some(f64::from(*i)),
-            _ => None,
-        };
-        if let Some(x) = numeric {
-            if !x.is_finite() {
-                return Err(Refusal::NotFinite(x));
-            }
-            let below = var.min.is_some_and(|min| x < min);
-            let above = var.max.is_some_and(|max| x > max);
-            if below || above {
-                return Err(Refusal::OutOfRange {
-                    value: x,
-                    min: var.min,
-                    max: var.max,
-                });
-            }
-        }
-        Ok(retune)
     }
 
     /// Sets variables: every reference and value is checked first; nothing is changed
@@ -284,60 +235,16 @@ impl<M: Model> Instance<M> {
     }
 
     /// The body of [`set`](Self::set) once the call is legal in the current state, with
-    /// the reason of a failure as data (for [`crate::parameters`]). All or nothing.
+    /// the reason of a failure as data. All or nothing.
     pub(crate) fn try_set<T>(
         &mut self,
         vrs: &[u32],
         values: &[T],
         typed: impl Fn(&T) -> Typed,
     ) -> Result<(), SetFailure> {
-        let vars = M::variables();
-        let mut retune = false;
-        for (index, (&vr, value)) in vrs.iter().zip(values).enumerate() {
-            let var = vars
-                .get(vr as usize)
-                .ok_or(SetFailure::UnknownReference(index))?;
-            retune |= self
-                .check_value(var, &typed(value))
-                .map_err(|refusal| SetFailure::Refused { index, refusal })?;
-        }
-        let old: Vec<Typed> = if retune {
-            vrs.iter()
-                .map(|&vr| current(&vars[vr as usize].value, &self.model))
-                .collect()
-        } else {
-            Vec::new()
-        };
-        for (&vr, value) in vrs.iter().zip(values) {
-            assign(&vars[vr as usize].value, &mut self.model, typed(value));
-        }
-        if retune && let Err(message) = self.model.retune() {
-            for (&vr, value) in vrs.iter().zip(old) {
-                assign(&vars[vr as usize].value, &mut self.model, value);
-            }
-            return Err(SetFailure::Rejected(message));
-        }
+        let stage = self.stage();
+        values::try_set(&mut self.model, stage, vrs, values, typed)?;
         self.dirty = true;
         Ok(())
-    }
-}
-
-fn current<M>(value: &Value<M>, model: &M) -> Typed {
-    match value {
-        Value::Real(a) => Typed::Real((a.get)(model)),
-        Value::Integer(a) => Typed::Integer((a.get)(model)),
-        Value::Boolean(a) => Typed::Boolean((a.get)(model)),
-        Value::String(a) => Typed::String((a.get)(model)),
-    }
-}
-
-/// Applies a value already checked for type and settability.
-fn assign<M>(value: &Value<M>, model: &mut M, v: Typed) {
-    match (value, v) {
-        (Value::Real(a), Typed::Real(x)) => a.set.map_or((), |set| set(model, x)),
-        (Value::Integer(a), Typed::Integer(x)) => a.set.map_or((), |set| set(model, x)),
-        (Value::Boolean(a), Typed::Boolean(x)) => a.set.map_or((), |set| set(model, x)),
-        (Value::String(a), Typed::String(x)) => a.set.map_or((), |set| set(model, x)),
-        _ => {}
     }
 }

@@ -1,12 +1,12 @@
 //! Parameters set by name, safely, with exactly the checks an FMI importer meets.
 //!
-//! [`with_parameters`] builds a model as an importer would: a fresh instance, each value
-//! set through the same code as fmi2SetReal/Integer/Boolean/String before
-//! initialization, then the work of fmi2ExitInitializationMode ([`Model::initialize`]).
-//! [`retune`] sets tunable parameters of an initialized model through the same code as
-//! fmi2Set* while stepping (fixed parameters refused, then [`Model::retune`]), all or
-//! nothing. Both run on [`Instance`], the state machine behind the C ABI: there is no
-//! second copy of the checks. What differs from the C calls: values are named (an
+//! [`with_parameters`] builds a model as an importer would: a fresh model, each value
+//! set through the same code as the export layers' set functions (fmi2SetReal/Integer/
+//! Boolean/String) before initialization, then the work of the end of initialization
+//! ([`Model::initialize`]). [`retune`] sets tunable parameters of an initialized model
+//! through the same code while stepping (fixed parameters refused, then
+//! [`Model::retune`]), all or nothing. Both run on [`crate::values::try_set`], the body
+//! of every set function: there is no second copy of the checks. What differs from the C calls: values are named (an
 //! unknown name gets the closest parameter names), only parameters may be set (an input
 //! or an output is refused), and a Real parameter also accepts an Integer value
 //! (`K = 10` in TOML or on a command line).
@@ -15,8 +15,8 @@
 
 use std::fmt;
 
-use crate::instance::{Instance, Refusal, SetFailure, Typed};
 use crate::model::{Causality, Kind, Model, Value, Variability, Variable};
+use crate::values::{Refusal, SetFailure, Stage, Typed, try_set};
 
 /// A value given for a parameter.
 #[derive(Clone, Debug, PartialEq)]
@@ -187,13 +187,14 @@ impl std::error::Error for ParameterError {}
 /// in order, then initialized at time 0 ([`Model::initialize`], as
 /// fmi2ExitInitializationMode does). Its outputs are up to date.
 pub fn with_parameters<M: Model>(values: &[(&str, ParamValue)]) -> Result<M, ParameterError> {
-    let mut inst = Instance::<M>::new(M::info().model_identifier, false);
-    apply(&mut inst, values)?;
-    inst.enter_initialization_mode()
-        .map_err(|e| rejected::<M>(values, inst.model(), e.message))?;
-    inst.initialize_model()
-        .map_err(|message| rejected::<M>(values, inst.model(), message))?;
-    Ok(inst.into_model())
+    let mut model = M::new();
+    apply(&mut model, Stage::Setup, values)?;
+    let mut initialized = model.clone();
+    initialized
+        .initialize(0.0)
+        .map_err(|message| rejected::<M>(values, &model, message))?;
+    initialized.update_outputs();
+    Ok(initialized)
 }
 
 /// Sets `values` on `model`, a model that was initialized, as an importer sets them
@@ -203,9 +204,10 @@ pub fn retune<M: Model>(
     model: &mut M,
     values: &[(&str, ParamValue)],
 ) -> Result<(), ParameterError> {
-    let mut inst = Instance::stepping(model.clone());
-    apply(&mut inst, values)?;
-    *model = inst.into_model();
+    let mut tuned = model.clone();
+    apply(&mut tuned, Stage::Stepping, values)?;
+    tuned.update_outputs();
+    *model = tuned;
     Ok(())
 }
 
@@ -218,10 +220,11 @@ fn parameter_names<M: Model>() -> Vec<&'static str> {
         .collect()
 }
 
-/// Resolves the names, then sets every value in one [`Instance::try_set`] (the body of
-/// fmi2Set*).
+/// Resolves the names, then sets every value in one [`try_set`] (the body of every set
+/// function) at `stage`.
 fn apply<M: Model>(
-    inst: &mut Instance<M>,
+    model: &mut M,
+    stage: Stage,
     values: &[(&str, ParamValue)],
 ) -> Result<(), ParameterError> {
     let vars = M::variables();
@@ -252,20 +255,19 @@ fn apply<M: Model>(
         vrs.push(vr as u32);
         typed.push(value.typed(var.value.kind()));
     }
-    inst.try_set(&vrs, &typed, Typed::clone)
-        .map_err(|failure| match failure {
-            SetFailure::Refused { index, refusal } => {
-                let (name, value) = &values[index];
-                error(name, value, refusal_kind(refusal))
-            }
-            // Every reference was resolved from the table above.
-            SetFailure::UnknownReference(index) => {
-                let (name, value) = &values[index];
-                let closest = jointdf_util::closest(name, &parameter_names::<M>());
-                error(name, value, ParameterErrorKind::UnknownName { closest })
-            }
-            SetFailure::Rejected(message) => rejected::<M>(values, inst.model(), message),
-        })
+    try_set(model, stage, &vrs, &typed, Typed::clone).map_err(|failure| match failure {
+        SetFailure::Refused { index, refusal } => {
+            let (name, value) = &values[index];
+            error(name, value, refusal_kind(refusal))
+        }
+        // Every reference was resolved from the table above.
+        SetFailure::UnknownReference(index) => {
+            let (name, value) = &values[index];
+            let closest = jointdf_util::closest(name, &parameter_names::<M>());
+            error(name, value, ParameterErrorKind::UnknownName { closest })
+        }
+        SetFailure::Rejected(message) => rejected::<M>(values, model, message),
+    })
 }
 
 fn refusal_kind(refusal: Refusal) -> ParameterErrorKind {

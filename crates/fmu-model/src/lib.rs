@@ -1,0 +1,25 @@
+//! The model layer of jointdf's FMUs, the same for every FMI version.
+//!
+//! A model implements the safe [`Model`] trait: a variable table (the single source of
+//! truth of its interface: get/set dispatch, the modelDescription of each FMI version,
+//! its GUID or instantiation token), metadata, `initialize`, `do_step` and, for Model
+//! Exchange, states, derivatives and events. The export layers (`fmi2-export`, one per
+//! FMI version) put the C ABI, the version's state machine and its XML around it; what
+//! they share is here:
+//! - [`model`]: the trait and the variable table's types;
+//! - [`layout`]: the continuous-state vector the table declares;
+//! - [`values`]: setting variables with the checks of every set function, all or nothing;
+//! - [`parameters`]: parameters set by name with those checks (`jointdf sweep`, tests);
+//! - [`state`]: the versioned, checksummed byte format of a serialized FMU state.
+#![forbid(unsafe_code)]
+
+pub mod layout;
+pub mod model;
+pub mod parameters;
+pub mod state;
+pub mod values;
+
+pub use model::*;
+pub use parameters::{
+    ParamValue, ParameterError, ParameterErrorKind, ParameterInfo, retune, with_parameters,
+};
