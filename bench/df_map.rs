@@ -1,4 +1,4 @@
-//! Issue 5's benchmark: a 64 x 64 backlash DF map at 1e-4 relative accuracy, against a
+//! The DF-map benchmark: a 64 x 64 backlash DF map at 1e-4 relative accuracy, against a
 //! plain Python/scipy implementation of the same definition (bench/df_map_scipy.py).
 //!
 //! `cargo bench -p jointdf --bench df_map` (about 2 minutes on 2 cores). Prints:
@@ -17,7 +17,7 @@
 //!    Uses `.venv/bin/python` (or `$DF_MAP_PYTHON`); skipped with a message when it or
 //!    scipy is missing (`bash scripts/test.sh` installs tests/requirements.txt).
 //!
-//! Targets (issue 5): Rust map < 5 s on 2 cores, at least 100 times faster than scipy.
+//! Targets: Rust map < 5 s on 2 cores, at least 100 times faster than scipy.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -42,7 +42,7 @@ fn summary(m: &PlantMap) -> String {
 }
 
 fn main() {
-    // The grid size (64 for issue 5; `DF_MAP_N` for a quicker look).
+    // The grid size (64 for the target; `DF_MAP_N` for a quicker look).
     let nn: usize = std::env::var("DF_MAP_N")
         .ok()
         .and_then(|s| s.parse().ok())

@@ -25,7 +25,7 @@
 //! - **processes**: `jointdf simulate` on the same scenario against the Python script,
 //!   each timed from spawn to exit.
 //!
-//! Targets (issue 4): overhead < 1 us per step; >= 50x faster than fmpy end to end.
+//! Targets: overhead < 1 us per step; >= 50x faster than fmpy end to end.
 //! The FMUs must be built first: cargo run --release -p fmu-build.
 
 use std::path::{Path, PathBuf};

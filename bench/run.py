@@ -1,4 +1,4 @@
-"""The benchmark of issue 8, run by bench/run.sh (which builds everything first).
+"""The closed-loop benchmark (the race), run by bench/run.sh (which builds everything first).
 
 One process tree: this script starts every variant as a child process, R times each,
 the repetitions interleaved (round robin, so that the load of a shared machine falls on

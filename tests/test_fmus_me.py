@@ -1,4 +1,4 @@
-"""VSC and PID as Model Exchange FMUs (issue 19), through fmpy.
+"""VSC and PID as Model Exchange FMUs, through fmpy.
 
 - the packed FMUs declare <ModelExchange> with the same modelIdentifier as
   <CoSimulation> (one FMU, one modelDescription: fmpy's validator and fmutool -check of

@@ -1,4 +1,4 @@
-"""Robot2R as Model Exchange (issue 19): fmpy's CVode (relative tolerance 1e-10) on the
+"""Robot2R as Model Exchange: fmpy's CVode (relative tolerance 1e-10) on the
 FMU's ME interface against the same FMU's Co-Simulation at a tight internal tolerance,
 for every joint model, with constant torques that make friction joints stick and slip
 and backlash joints hit: trajectories within 1e-6 rad over 2 s, the same impact counts,

@@ -1,4 +1,4 @@
-//! Issue 17's figure: a coupled prediction of one case against the decoupled one, timed
+//! The coupled prediction's cost: a coupled prediction of one case against the decoupled one, timed
 //! in the same run. `cargo bench -p jointdf-df --bench coupled`. The case is the study's
 //! `j2-flexible-som-vsc-coupled` (flexible joint 2, SOM-VSC at the Fig. 5 gains, joint 1
 //! rigid under the same controller, the study's box a in [1e-6, 10] rad, w in [1, 2000]

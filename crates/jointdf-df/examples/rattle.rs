@@ -1,5 +1,5 @@
-//! The periodic-impact (rattle) orbits of the study's backlash cases under the VSCs
-//! (issue 17), next to the co-simulated cycles of `jointdf study` (results.json).
+//! The periodic-impact (rattle) orbits of the study's backlash cases under the VSCs,
+//! next to the co-simulated cycles of `jointdf study` (results.json).
 //! `cargo run --release -p jointdf-df --example rattle`.
 
 use jointdf_df::ControllerDf;

@@ -1,5 +1,5 @@
 //! The coupled prediction: the joint under test on the linearized coupled arm, the other
-//! joint's loop closed by its controller (issue 17). Next to the decoupled prediction
+//! joint's loop closed by its controller. Next to the decoupled prediction
 //! ([`crate::plant::PlantDf::from_robot`], the paper's), which it does not replace.
 //!
 //! # Formulation: a frequency-dependent plant with the other loop closed

@@ -1,4 +1,4 @@
-//! Periodic-impact solutions ("rattles") of a backlash joint under a VSC (issue 17): the
+//! Periodic-impact solutions ("rattles") of a backlash joint under a VSC: the
 //! small cycles inside the play that no sinusoidal-torque DF represents (under a sinusoid
 //! the link either rests or moves by at least 0.3-0.45 h, README "Findings").
 //!

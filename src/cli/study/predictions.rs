@@ -1,5 +1,5 @@
 //! Stage 2 of the study: the DF predictions of each case's decoupled joint, and of a
-//! coupled case's joint on the coupled arm (issue 17); the periodic-impact (rattle)
+//! coupled case's joint on the coupled arm; the periodic-impact (rattle)
 //! orbits of a backlash joint under a VSC inside the play, which no DF represents.
 
 use jointdf_df::{

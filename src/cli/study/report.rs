@@ -678,7 +678,7 @@ pub fn judged_on_section(cases: &[CaseResult]) -> String {
     s
 }
 
-/// The simulated limit cycles against the prediction each is judged on (issue 17: matched
+/// The simulated limit cycles against the prediction each is judged on (matched
 /// within 10 % in frequency and 30 % in amplitude by a stable prediction), and the
 /// rattle orbits of the backlash cases.
 pub fn rattle_section(cases: &[CaseResult]) -> String {
