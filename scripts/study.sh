@@ -9,5 +9,9 @@ script=scripts/study.sh
 need rust
 need cc
 need libclang
-cargo run --release -q -p fmu-build
-exec cargo run --release -q -p jointdf -- study "$@"
+# No -q: cargo shows its progress on a build (the first one takes minutes), and
+# `jointdf study` reports its stages on stderr.
+echo "==> building the FMUs (target/fmu/*.fmu)" >&2
+cargo run --release -p fmu-build
+echo "==> building jointdf and running the study" >&2
+exec cargo run --release -p jointdf -- study "$@"

@@ -54,7 +54,6 @@ fn run() -> Result<(), String> {
     };
     let mut build = vec![
         "build",
-        "--quiet",
         "--lib",
         "--bin",
         "fmu-md",
@@ -72,6 +71,8 @@ fn run() -> Result<(), String> {
     for m in &members {
         build.extend(["-p", m.as_str()]);
     }
+    // cargo's own progress and messages go to stderr (a fresh build takes a minute or more).
+    eprintln!("fmu-build: building the FMUs (cargo profile {profile})");
     cargo(&root, &build)?;
     let staging = target.join("fmu/staging");
     let _ = std::fs::remove_dir_all(&staging);

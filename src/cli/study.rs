@@ -25,15 +25,18 @@ mod cases;
 mod claims;
 mod cosim;
 mod figures;
+mod findings;
 mod judge;
 mod orbits;
 mod predictions;
 mod report;
+mod stages;
 
 pub use cases::{Case, Controller, Plant, Q0, cases};
 pub use cosim::Simulation;
 pub(crate) use predictions::predict_plant;
 use predictions::{predict, prediction_key};
+use stages::Stage;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -46,6 +49,9 @@ pub struct Args {
     /// Directory of the FMUs (default: $JOINTDF_FMU_DIR or target/fmu)
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
+    /// Only write DIR/findings.md from this results.json (no study is run)
+    #[arg(long, value_name = "RESULTS_JSON")]
+    pub findings_from: Option<PathBuf>,
 }
 
 /// How prediction and simulation compare.
@@ -291,8 +297,58 @@ fn run_case(
     })
 }
 
+/// `DIR/findings.md` from the text of a results.json (the page depends on nothing else).
+fn write_findings(dir: &Path, json: &str) -> Result<(), Failure> {
+    let value: serde_json::Value =
+        serde_json::from_str(json).map_err(|e| Failure::run(format!("results.json: {e}")))?;
+    write(&dir.join("findings.md"), &findings::markdown(&value))
+}
+
+/// The stages over the cases: the predictions (once per plant/controller pair), then
+/// every case (co-simulations, exact orbits, judgement).
+fn run_cases(fmus: &Fmus, quick: bool, t0: Instant) -> Result<Vec<CaseResult>, Failure> {
+    let list = cases(quick);
+    // Predictions first, once per distinct (plant, controller): the decoupled and the
+    // coupled case of a pair share theirs.
+    let mut distinct: BTreeMap<String, &Case> = BTreeMap::new();
+    for c in &list {
+        distinct.entry(prediction_key(c)).or_insert(c);
+    }
+    let stage = Stage::start("predictions", "plant/controller pairs", distinct.len(), t0);
+    let predicted: BTreeMap<String, Result<Vec<Prediction>, String>> = distinct
+        .into_par_iter()
+        .map(|(key, c)| {
+            let p = predict(c, quick);
+            stage.inc();
+            (key, p)
+        })
+        .collect();
+    stage.finish();
+    let stage = Stage::start("cases", "cases", list.len(), t0);
+    let results: Vec<Result<CaseResult, String>> = list
+        .par_iter()
+        .map(|c| {
+            let r = run_case(fmus, c, &predicted);
+            stage.inc();
+            r
+        })
+        .collect();
+    stage.finish();
+    results
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(Failure::run)
+}
+
 pub fn run(args: Args) -> Result<(), Failure> {
     let t0 = Instant::now();
+    if let Some(from) = &args.findings_from {
+        let json = std::fs::read_to_string(from)
+            .map_err(|e| Failure::run(format!("cannot read {}: {e}", from.display())))?;
+        std::fs::create_dir_all(&args.out)
+            .map_err(|e| Failure::run(format!("cannot create {}: {e}", args.out.display())))?;
+        return write_findings(&args.out, &json);
+    }
     let fmu_dir = args
         .fmu_dir
         .clone()
@@ -310,38 +366,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
         .map_err(|e| Failure::run(format!("cannot create {}: {e}", args.out.display())))?;
     harness::fmulog::install();
     let fmus = Fmus::new(&fmu_dir);
-    let list = cases(args.quick);
-    // Predictions first, once per distinct (plant, controller): the decoupled and the
-    // coupled case of a pair share theirs.
-    let mut distinct: BTreeMap<String, &Case> = BTreeMap::new();
-    for c in &list {
-        distinct.entry(prediction_key(c)).or_insert(c);
-    }
-    let bar = progress(distinct.len(), "predictions");
-    let predicted: BTreeMap<String, Result<Vec<Prediction>, String>> = distinct
-        .into_par_iter()
-        .map(|(key, c)| {
-            let p = predict(c, args.quick);
-            bar.inc(1);
-            (key, p)
-        })
-        .collect();
-    bar.finish_and_clear();
-    let bar = progress(list.len(), "simulations");
-    let results: Vec<Result<CaseResult, String>> = list
-        .par_iter()
-        .map(|c| {
-            let r = run_case(&fmus, c, &predicted);
-            bar.inc(1);
-            r
-        })
-        .collect();
-    bar.finish_and_clear();
-    let cases = results
-        .into_iter()
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(Failure::run)?;
-    let gain_maps = figures::gain_maps(&fmus, args.quick).map_err(Failure::run)?;
+    let cases = run_cases(&fmus, args.quick, t0)?;
+    let stage = Stage::start(
+        "gain maps",
+        "points",
+        figures::gain_map_points(args.quick),
+        t0,
+    );
+    let gain_maps = figures::gain_maps(&fmus, args.quick, &|| stage.inc()).map_err(Failure::run)?;
+    stage.finish();
     let claims = report::claims(&cases, &gain_maps);
     let results = Results {
         quick: args.quick,
@@ -350,13 +383,17 @@ pub fn run(args: Args) -> Result<(), Failure> {
         claims,
         seconds: 0.0,
     };
+    let mut stage = Stage::start("figures", "figures", 0, t0);
     let figs = figures::write_all(&args.out, &results, args.quick).map_err(Failure::run)?;
+    stage.set_done(figs.overview.len() + figs.details.len());
+    stage.finish();
     let results = Results {
         seconds: t0.elapsed().as_secs_f64(),
         ..results
     };
     let json = serde_json::to_string_pretty(&results).map_err(|e| Failure::run(e.to_string()))?;
     write(&args.out.join("results.json"), &json)?;
+    write_findings(&args.out, &json)?;
     write(
         &args.out.join("report.md"),
         &report::markdown(&results, &figs),

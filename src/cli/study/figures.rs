@@ -76,9 +76,24 @@ fn cell(
     })
 }
 
-/// The two maps of the study: K against c (FOM-VSC) and K against omega_n (SOM-VSC).
-pub fn gain_maps(fmus: &Fmus, quick: bool) -> Result<Vec<GainMap>, String> {
-    let n = if quick { 3 } else { 9 };
+/// The side of each gain map (`n x n` points).
+fn gain_map_side(quick: bool) -> usize {
+    if quick { 3 } else { 9 }
+}
+
+/// The points of both gain maps together.
+pub fn gain_map_points(quick: bool) -> usize {
+    2 * gain_map_side(quick).pow(2)
+}
+
+/// The two maps of the study: K against c (FOM-VSC) and K against omega_n (SOM-VSC);
+/// `done` is called once a point (from the rayon workers).
+pub fn gain_maps(
+    fmus: &Fmus,
+    quick: bool,
+    done: &(dyn Fn() + Sync),
+) -> Result<Vec<GainMap>, String> {
+    let n = gain_map_side(quick);
     let ks = logspace(1.0, 1000.0, n);
     let cs = logspace(0.5, 50.0, n);
     let wns = logspace(2.0, 200.0, n);
@@ -141,7 +156,9 @@ pub fn gain_maps(fmus: &Fmus, quick: bool) -> Result<Vec<GainMap>, String> {
                     },
                     (_, other) => other,
                 };
-                cell(fmus, controller, k, y, quick)
+                let r = cell(fmus, controller, k, y, quick);
+                done();
+                r
             })
             .collect::<Result<Vec<_>, _>>()?;
         maps.push(GainMap {
