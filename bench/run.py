@@ -27,7 +27,7 @@ whole study (`jointdf study --quick` and `jointdf study`).
 
 usage: python bench/run.py --race BIN --jointdf BIN --df-map BIN --fmu-dir DIR
        [--repeat R] [--quick] [--skip-df] [--skip-study] [--out DIR]
-Writes DIR/results.json and DIR/results.md (the tables of bench/README_PERFORMANCE.md).
+Writes DIR/results.json and DIR/results.md (the tables of docs/performance.md).
 """
 
 import argparse
