@@ -147,7 +147,12 @@ step "cargo fmt --check" cargo fmt --all -- --check || true
 step "cargo clippy" cargo clippy --workspace --all-targets -- -D warnings || true
 if step "FMU build" cargo run --release -p fmu-build; then
     step "cargo test" cargo test --workspace --release || true
+    # pytest includes tests/test_docs.py: the links and paths of README.md and docs/, and
+    # the README's quick starts run on the FMUs just built.
     step "pytest" "$venv/bin/python" -m pytest tests/ -q -p no:cacheprovider || true
+    # The committed docs/results.json (and docs/findings.md, its figures) against the full
+    # study of today, timings aside (~1 minute).
+    step "study vs docs/" cargo test --release --test docs_study -- --ignored || true
     step "soak" cargo test --release -p fmi2-export --test proptest_soak -- --ignored soak \
         || true
     step "C importer" c_importer native || true
@@ -159,6 +164,7 @@ if step "FMU build" cargo run --release -p fmu-build; then
 else
     skip "cargo test" "the FMU build failed"
     skip "pytest" "the FMU build failed"
+    skip "study vs docs/" "the FMU build failed"
     skip "soak" "the FMU build failed"
     skip "C importer" "the FMU build failed"
     skip "C importer valgrind" "the FMU build failed"
