@@ -1,6 +1,6 @@
 """Plain Python/numpy/scipy backlash describing function: the reference of bench/df_map.rs.
 
-The same definition as jointdf-df (MODEL.md sec. 4, crates/jointdf-df/src/forced.rs),
+The same definition as jointdf-df (docs/model.md sec. 4, crates/jointdf-df/src/forced.rs),
 written independently:
 
 * decoupled joint 2 with dynamic backlash: motor inertia J_M driven by the torque, link

@@ -1,5 +1,5 @@
 """The benchmark's closed loop in plain Python: the coupled 2R arm with flexible joints
-and the first-order VSC, written from MODEL.md / crates/jointdf-physics (robot.rs,
+and the first-order VSC, written from docs/model.md / crates/jointdf-physics (robot.rs,
 controllers.rs) for the pure-Python variants of bench/run.py.
 
 Used by bench/scipy_loop.py (the closed loop with scipy.integrate.solve_ivp) and by
@@ -14,7 +14,7 @@ d = qm - q (spring deflection) and w = qm' (motor velocity). Flexible joint i:
 
 M11 = a1 + 2 a2 cos q2, M12 = a3 + a2 cos q2, M22 = a3, a1 = (m1+m2) r1^2 + m2 r2^2,
 a2 = m2 r1 r2, a3 = m2 r2^2; c = (-a2 sin q2 (dq2^2 + 2 dq1 dq2), a2 sin q2 dq1^2);
-no gravity (g = 0, the FMU's default). Parameters: the FMU defaults (MODEL.md Table I
+no gravity (g = 0, the FMU's default). Parameters: the FMU defaults (docs/model.md Table I
 and IV).
 """
 

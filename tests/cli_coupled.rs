@@ -1,6 +1,6 @@
 //! `jointdf predict --coupled` through the built binary: the `model` field, the study's
 //! coupled flexible SOM cases (joint 2 and joint 1), and `-1/N_p` at a predicted cycle of the rigid joint 2
-//! against the coupled plant written out here (the 2x2 mass matrix of MODEL.md at
+//! against the coupled plant written out here (the 2x2 mass matrix of docs/model.md at
 //! q2 = 0, the other joint's saturated PID at its own amplitude), and bad input.
 
 use serde_json::Value;
@@ -122,7 +122,7 @@ fn coupled_rigid_pid_cycle_is_on_the_coupled_plant() {
     ]);
     let preds = v["prediction"].as_array().unwrap();
     assert!(!preds.is_empty());
-    // MODEL.md at q2 = 0: H11 = 25.75, H12 = 9, H22 = 9.
+    // docs/model.md at q2 = 0: H11 = 25.75, H12 = 9, H22 = 9.
     let (h11, h12, h22) = (25.75, 9.0, 9.0);
     let n_sat = |x: f64| {
         if x <= 1.0 {

@@ -1,5 +1,5 @@
 //! `jointdf df` and `jointdf predict` through the built binary, checked against
-//! independent truth: the closed forms of MODEL.md sec. 4 written out here (VSC and PID
+//! independent truth: the closed forms of docs/model.md sec. 4 written out here (VSC and PID
 //! `N_c`, rigid `J w^2`, flexible `-D(jw)/K_m`, imposed-motion friction), the textbook
 //! limit cycles (saturation and relay loops), and bad input giving one line on stderr
 //! with a non-zero exit status.
@@ -21,7 +21,7 @@ fn rel(a: (f64, f64), b: (f64, f64)) -> f64 {
     (a.0 - b.0).hypot(a.1 - b.1) / b.0.hypot(b.1)
 }
 
-/// The unit saturation's DF, MODEL.md sec. 4.
+/// The unit saturation's DF, docs/model.md sec. 4.
 fn n_sat(x: f64) -> f64 {
     if x <= 1.0 {
         1.0
@@ -145,7 +145,7 @@ fn pid_nc_in_its_linear_range() {
 
 #[test]
 fn rigid_plant_is_j_w2_on_both_joints() {
-    // Decoupled inertias (MODEL.md sec. 1): joint 1 (m1+m2) r1^2 + m2 r2^2 + J1m + J1g,
+    // Decoupled inertias (docs/model.md sec. 1): joint 1 (m1+m2) r1^2 + m2 r2^2 + J1m + J1g,
     // joint 2 m2 r2^2 + J2m + J2g; overridden arm parameters change them.
     let cases: [(&[&str], f64); 3] = [
         (&["--joint", "1"], 15.75),

@@ -1,5 +1,5 @@
 //! `jointdf predict --rattle` through the built binary: the periodic-impact orbits of a
-//! backlash joint under a VSC against their closed forms (MODEL.md's joint, the Fig. 5
+//! backlash joint under a VSC against their closed forms (docs/model.md's joint, the Fig. 5
 //! gains), the coupled-arm model's record, and bad input.
 
 use serde_json::Value;

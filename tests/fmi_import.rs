@@ -1,7 +1,7 @@
 //! Imports the packed FMUs `target/fmu/VSC.fmu` and `target/fmu/PID.fmu` with the `fmi`
 //! crate (the real shared libraries, loaded through the FMI 2.0 C API, not the Rust
 //! types behind them), runs them as Co-Simulation slaves and checks `tau` against the
-//! formulas of MODEL.md sec. 3.
+//! formulas of docs/model.md sec. 3.
 //!
 //! The FMUs are built by `cargo run --release -p fmu-build` (scripts/test.sh does it
 //! before `cargo test`) into `$CARGO_TARGET_DIR/fmu` or `target/fmu`; `JOINTDF_FMU_DIR`

@@ -6,7 +6,7 @@
   their instanceName (never pass logger= to simulate_fmu);
 - `Model` (an FMU file, extracted once), `Instance` (one Co-Simulation instance through
   fmpy's low-level API, FMU2Slave) and `new_instance`;
-- the formulas of MODEL.md sec. 3 for the VSC and PID (`vsc_sigma`, `vsc_tau`, `pid_tau`,
+- the formulas of docs/model.md sec. 3 for the VSC and PID (`vsc_sigma`, `vsc_tau`, `pid_tau`,
   `clamp`) and `assert_close`;
 - what several topics use: `FMU_NAMES` (the controllers), their `DEFAULTS`, the inputs and
   parameters of the misused instances (`INIT_INPUTS`, `PID_PARAMS`, `GAIN`,
@@ -187,7 +187,7 @@ def clamp(x, limit):
 
 
 def vsc_sigma(p, u):
-    """MODEL.md (5a)/(5b) with e = q_ref - q, e' = dq_ref - dq, e'' = ddq_ref - ddq."""
+    """docs/model.md (5a)/(5b) with e = q_ref - q, e' = dq_ref - dq, e'' = ddq_ref - ddq."""
     p = {**VSC_DEFAULTS, **p}
     e = np.asarray(u["q_ref"]) - np.asarray(u["q"])
     de = np.asarray(u["dq_ref"]) - np.asarray(u["dq"])
@@ -221,7 +221,7 @@ def assert_close(actual, expected, what, rtol=1e-12, atol=1e-12):
 # -------------------------------------------------------------- what several topics use
 FMU_NAMES = ["VSC", "PID"]  # the controllers (Robot2R has its own modules)
 
-# VSC: the contract (MODEL.md, Fig. 5 of the paper); PID: the README's table.
+# VSC: the contract (docs/model.md, Fig. 5 of the paper); PID: the table of docs/fmus.md.
 DEFAULTS = {"VSC": VSC_DEFAULTS, "PID": dict(Kp=50.0, Ki=10.0, Kd=20.0, tau_max=10.0)}
 
 

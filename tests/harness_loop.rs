@@ -1,4 +1,4 @@
-//! The algebraic loop of the second-order VSC (MODEL.md sec. 3) through the harness and
+//! The algebraic loop of the second-order VSC (docs/model.md sec. 3) through the harness and
 //! the real FMUs: rigid joint 2 of the decoupled plant (J = 9) under the SOM-VSC with the
 //! Fig. 5 gains (K = 10 > J), 1 ms steps. Plain stepping chatters between +tau_max and
 //! -tau_max; the resolved loop converges and matches a monolithic reference: the same

@@ -1,13 +1,13 @@
 """What the tests of the Robot2R FMU (test_robot2r_*.py) share: not a test module.
 
-- the model (MODEL.md sec. 1-2, Tables I-IV): the constants, H(q), c(q, q') + g(q) and
+- the model (docs/model.md sec. 1-2, Tables I-IV): the constants, H(q), c(q, q') + g(q) and
   the energy of the rigid arm (`arm_matrices`, `rigid_energy`), a matrix exponential;
   every expected value of the tests is computed from these formulas, independently of
   the project's Rust code;
 - access to the FMU: `RobotModel` (one extraction), `new_robot`, the outputs (`outputs`,
   `out_tuple`), `raw_do_step` (fmi2DoStep's status, whatever it is), `set_torques`,
   `show` (log messages for an assertion);
-- the parameters of INTERFACE.md with their types, units, defaults and ranges
+- the parameters of docs/fmus.md with their types, units, defaults and ranges
   (`PARAMETERS`, `DEFAULTS`, `REAL_PARAMETERS`);
 - `simulate` (simulate_fmu on the output grid) and `close` (a relative comparison);
 - `_torque`: the sign-changing torques of the state, determinism and degenerate tests;
@@ -47,7 +47,7 @@ Instance = base.Instance
 run_isolated = base.run_isolated
 
 
-# ================================================================== the model (MODEL.md)
+# ================================================================== the model (docs/model.md)
 # Table I
 M1, M2, R1, R2 = 0.5, 6.25, 1.0, 0.8
 J1M = J2M = 1.0
@@ -63,7 +63,7 @@ assert np.allclose(J_RIGID, (15.75, 9.0), rtol=1e-15) and np.allclose(L_DIAG, (1
 
 
 def arm_matrices(q, dq, p=None, rigid_j=(True, True)):
-    """MODEL.md sec. 1: H(q) (with the J terms of the joints whose motor is locked to the
+    """docs/model.md sec. 1: H(q) (with the J terms of the joints whose motor is locked to the
     link), c(q, q') + g(q); coupled arm. p overrides masses, lengths, inertias, g."""
     p = {"m1": M1, "m2": M2, "r1": R1, "r2": R2, "J1m": J1M, "J2m": J2M, "J1g": J1G,
          "J2g": J2G, "g": 0.0, **(p or {})}
@@ -171,12 +171,12 @@ def show(msgs) -> str:
                      for i, s, c, m in msgs) or "  (none)"
 
 
-# ======================================================== the parameters (INTERFACE.md)
+# ======================================================== the parameters (docs/fmus.md)
 def _real(unit, start, vmin=None, vmax=None, var=None):
     return ("Real", unit, start, vmin, vmax, var)
 
 
-# Parameters: (type, unit, start, min, max). MODEL.md Tables I-IV, g = 0; the joint
+# Parameters: (type, unit, start, min, max). docs/model.md Tables I-IV, g = 0; the joint
 # models rigid, the coupled arm, at rest at q = 0 by default; the solver's settings.
 PARAMETERS = {
     "m1": _real("kg", 0.5, 0.0), "m2": _real("kg", 6.25, 0.0),
@@ -311,7 +311,7 @@ def check_refused(out, names, one_message=True):
     assert all(mm[0] == out["instance"] for mm in errors), \
         f"an error message lacks the instance name {out['instance']!r}:\n{show(msgs)}"
     if one_message:
-        assert len(errors) == 1, f"README: one message per refused call; got\n{show(msgs)}"
+        assert len(errors) == 1, f"docs/fmus.md: one message per refused call; got\n{show(msgs)}"
     for pattern in names:
         assert re.search(pattern, errors[0][3]), \
             f"the error message does not name {pattern!r}:\n{show(msgs)}"

@@ -1,6 +1,6 @@
 //! `jointdf study --quick` end to end (the real FMUs must be built: the test script runs
 //! `cargo run --release -p fmu-build` first): what the physics guarantees, and the keys
-//! of INTERFACE.md's results.json.
+//! of docs/fmus.md's results.json.
 
 use std::process::Command;
 
@@ -25,7 +25,7 @@ fn quick_study_reproduces_what_the_physics_guarantees() {
     let report = std::fs::read_to_string(out.join("report.md")).expect("report.md");
     for c in cases {
         let id = c["id"].as_str().expect("id");
-        // INTERFACE.md keys.
+        // docs/fmus.md keys.
         for key in [
             "id",
             "joint",

@@ -1,9 +1,9 @@
-"""The modelDescription.xml of the VSC and PID FMUs (INTERFACE.md).
+"""The modelDescription.xml of the VSC and PID FMUs (docs/fmus.md).
 
 fmpy's validator and fmutool -check find no problem; the inputs, outputs and parameters
-have the names, types, causalities, variabilities and units of INTERFACE.md; the
+have the names, types, causalities, variabilities and units of docs/fmus.md; the
 ModelStructure lists each output's direct dependencies on the inputs; the start values
-are the defaults (MODEL.md for the VSC, the README's table for the PID), and an instance
+are the defaults (docs/model.md for the VSC, docs/fmus.md's table for the PID), and an instance
 initialized without setting anything has them.
 
 Helpers: fmus_common.py (importing it skips this module when an FMU is missing).
@@ -110,7 +110,7 @@ def test_model_description_matches_interface(name):
     ports = {v.name: v for v in md.modelVariables
              if v.causality in ("input", "output", "parameter")}
     assert set(ports) == set(expected), (
-        f"inputs/outputs/parameters differ from INTERFACE.md: extra "
+        f"inputs/outputs/parameters differ from docs/fmus.md: extra "
         f"{sorted(set(ports) - set(expected))}, missing {sorted(set(expected) - set(ports))}")
     problems = []
     for vname, (type_, causality, variability, unit) in expected.items():

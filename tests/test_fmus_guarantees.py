@@ -1,4 +1,4 @@
-"""Guarantees the README states for the FMUs on top of FMI 2.0 (VSC and PID; Robot2R too
+"""Guarantees docs/fmus.md states for the FMUs on top of FMI 2.0 (VSC and PID; Robot2R too
 for the status getters).
 
 fmi2Reset recovers from an error and restores the defaults; instances are independent
@@ -36,10 +36,10 @@ from fmpy.fmi1 import FMICallException  # after the FMU check: the import above
 from fmpy.fmi2 import fmi2Discard, fmi2Error, fmi2LastSuccessfulTime, fmi2Terminated
 
 
-# ====================================================== README guarantees, more
+# ====================================================== docs/fmus.md guarantees, more
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_reset_after_error_recovers(name):
-    """README: after an error, fmi2Reset recovers; the instance is as newly instantiated
+    """docs/fmus.md: after an error, fmi2Reset recovers; the instance is as newly instantiated
     (FMI 2.0: all variables have their default values)."""
     inst = new_instance(name, params={GAIN[name]: 3.0}, inputs=INIT_INPUTS[name])
     inst.step(0.01)
@@ -58,7 +58,7 @@ def test_reset_after_error_recovers(name):
 
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_instances_are_independent(name):
-    """README: no global mutable state. Two instances with different parameters and
+    """docs/fmus.md: no global mutable state. Two instances with different parameters and
     inputs, stepped in turns, each follow their own formula."""
     params_a = {"VSC": dict(order=1, K=2.0, tau_max=50.0), "PID": dict(PID_PARAMS, Ki=3.0)}[name]
     params_b = {"VSC": dict(order=2, K=0.5, tau_max=50.0, omega_n=3.0),
@@ -115,7 +115,7 @@ def test_a_status_it_cannot_give_is_discarded(name):
 
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_only_fmi2_symbols_are_exported(name):
-    """README: only fmi2* symbols are exported; and all 34 of FMI 2.0 Co-Simulation are."""
+    """docs/fmus.md: only fmi2* symbols are exported; and all 34 of FMI 2.0 Co-Simulation are."""
     nm = shutil.which("nm")
     if not nm:
         pytest.skip("nm (binutils) is not installed")
@@ -132,7 +132,7 @@ def test_only_fmi2_symbols_are_exported(name):
 
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_debug_logging_switches_log_calls(name):
-    """README: errors are always logged; logCalls is switched by fmi2SetDebugLogging."""
+    """docs/fmus.md: errors are always logged; logCalls is switched by fmi2SetDebugLogging."""
     inst = new_instance(name, inputs=INIT_INPUTS[name])
     mark = len(inst.logs())
     inst.get("tau")

@@ -6,7 +6,7 @@
 - fmpy's Model Exchange simulation (its own solver, CVode) of the PID with constant
   inputs gives the closed form of the integral, tau = sat(Kp e + Ki e t + Kd e');
 - the VSC as Model Exchange gives the same tau as the VSC as Co-Simulation for the same
-  inputs (and as the formula of MODEL.md sec. 3).
+  inputs (and as the formula of docs/model.md sec. 3).
 
 Helpers: fmus_common.py (importing it skips this module when an FMU is missing).
 """

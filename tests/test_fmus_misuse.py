@@ -5,7 +5,7 @@ argument, a non-finite or out-of-range value, a fixed parameter after initializa
 garbage or foreign FMU states, unsupported functions) returns fmi2Error and logs a
 message through the logger callback, without killing the process: each case runs in a
 forked child (fmus_common.run_isolated), so that a crash is reported as that case's
-failure; a fresh instance works afterwards. For the README's "changes nothing (the
+failure; a fresh instance works afterwards. For docs/fmus.md's "changes nothing (the
 instance carries on)" cases also: exactly one message, the values unchanged, and the
 same instance goes on.
 
@@ -96,7 +96,7 @@ def _case(fmus, init=True, carries_on=False, keeps_values=False, resume=None):
     """Metadata of a misuse case.
 
     init: the instance is initialized (at t = 0, INIT_INPUTS) before the call, else only
-      instantiated; carries_on: README promises the refused call "changes nothing (the
+      instantiated; carries_on: docs/fmus.md promises the refused call "changes nothing (the
       instance carries on)" and logs one message: checked on the same instance, resuming
       its initialization as `resume` says ("init": all of it, "exit": exit only);
     keeps_values: the call tried to set a value: inputs and parameters are unchanged.
@@ -419,7 +419,7 @@ def _misuse_child(name, case):
 @pytest.mark.parametrize("name,case", MISUSE_PARAMS)
 def test_misuse_returns_error_and_logs(name, case):
     """The contract: fmi2Error, a message through the logger callback (debug logging is
-    off), the process survives, a fresh instance works. For the README's "changes
+    off), the process survives, a fresh instance works. For docs/fmus.md's "changes
     nothing" cases also: exactly one message, values unchanged, the same instance goes on."""
     for model_name in FMU_NAMES:  # extracted in the parent, which cleans them up at exit
         Model.get(model_name)
@@ -448,8 +448,8 @@ def test_misuse_returns_error_and_logs(name, case):
                    if out["after"][k] != out["old"][k]}
         assert not changed, f"the refused call changed values (before, after): {changed}"
     if case.carries_on:
-        assert len(errors) == 1, f"README: one message per refused call; got\n{shown}"
+        assert len(errors) == 1, f"docs/fmus.md: one message per refused call; got\n{shown}"
         carry = out["carry_on"]
         assert not isinstance(carry, str), f"the same instance cannot go on after the error: {carry}"
-        assert_close(carry[0], carry[1], "tau of the same instance after the error (README: "
+        assert_close(carry[0], carry[1], "tau of the same instance after the error (docs/fmus.md: "
                      "the instance carries on)")

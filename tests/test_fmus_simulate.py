@@ -1,10 +1,10 @@
-"""The VSC and PID FMUs compute the formulas of MODEL.md (sec. 3 and 4).
+"""The VSC and PID FMUs compute the formulas of docs/model.md (sec. 3 and 4).
 
-- simulate_fmu() runs, and the recorded outputs are the control laws of MODEL.md sec. 3
+- simulate_fmu() runs, and the recorded outputs are the control laws of docs/model.md sec. 3
   (first- and second-order sliding surface, saturation, the PID's integral of the error
   held over each step);
 - the describing functions measured through the binary (open loop, e = a cos(w t)) match
-  the closed forms of MODEL.md sec. 4, written here independently of the project's code.
+  the closed forms of docs/model.md sec. 4, written here independently of the project's code.
 
 Helpers: fmus_common.py (importing it skips this module when an FMU is missing).
 """

@@ -32,7 +32,7 @@ CASES = {
     # eps = 0: impacts the ME integration resolves as the CS one does. Not eps = 0.8 (the
     # tail of an accumulating sequence is below DOP853's resolution of the play, so the
     # ME loop ends it in contact earlier: the distance stalls at 4e-5 rad for h -> 0;
-    # README, "Model Exchange"), nor eps = 1 (the elastic loop is so sensitive that the
+    # docs/fmus.md, "Model Exchange"), nor eps = 1 (the elastic loop is so sensitive that the
     # distance falls irregularly: 3.3e-2, 1.4e-2, 4.5e-4 rad at h = 1e-3, 1e-4, 1e-5).
     "backlash-eps0-fom": (
         {"model1": 2, "model2": 2, "eps1": 0.0, "eps2": 0.0}, ("VSC", FOM), ("VSC", FOM)),

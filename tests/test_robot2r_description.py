@@ -1,8 +1,8 @@
-"""The modelDescription.xml and the binary of the Robot2R FMU (INTERFACE.md, Robot2R).
+"""The modelDescription.xml and the binary of the Robot2R FMU (docs/fmus.md, Robot2R).
 
 fmpy's validator and fmutool -check find no problem; only fmi2* symbols are exported,
 all 34 of FMI 2.0 Co-Simulation; names, types, causalities, variabilities, units,
-declared ranges and defaults (Tables I-IV, g = 0) are those of INTERFACE.md; the
+declared ranges and defaults (Tables I-IV, g = 0) are those of docs/fmus.md; the
 ModelStructure: ddq1/ddq2 depend on tau1, tau2, nothing else on an input, and the states
 each output and derivative is declared to depend on cover (and are no more than) what
 finite differences of the Model Exchange FMU show in every pair of joint modes
@@ -83,7 +83,7 @@ def test_fmutool_check_passes():
 
 
 def test_only_fmi2_symbols_are_exported():
-    """README: only fmi2* symbols are exported; and all 34 of FMI 2.0 Co-Simulation are."""
+    """docs/fmus.md: only fmi2* symbols are exported; and all 34 of FMI 2.0 Co-Simulation are."""
     nm = shutil.which("nm")
     if not nm:
         pytest.skip("nm (binutils) is not installed")
@@ -108,7 +108,7 @@ def test_model_description_matches_interface():
     ports = {v.name: v for v in md.modelVariables
              if v.causality in ("input", "output", "parameter")}
     expected = set(INPUT) | set(OUTPUT_UNITS) | set(INT_OUTPUTS) | set(PARAMETERS)
-    assert set(ports) == expected, (f"variables differ from INTERFACE.md: extra "
+    assert set(ports) == expected, (f"variables differ from docs/fmus.md: extra "
                                     f"{sorted(set(ports) - expected)}, missing "
                                     f"{sorted(expected - set(ports))}")
     problems = []
@@ -148,7 +148,7 @@ def test_model_description_matches_interface():
             check(name, "min", _num(v.min), float(vmin))
         if vmax is not None:
             check(name, "max", _num(v.max), float(vmax))
-    for v in md.modelVariables:  # INTERFACE.md: units on every Real
+    for v in md.modelVariables:  # docs/fmus.md: units on every Real
         if v.type == "Real" and not _unit(v):
             problems.append(f"{v.name}: Real without a unit")
     assert not problems, "\n".join(problems)
@@ -158,7 +158,7 @@ STATES = ("q1", "q2", "dq1", "dq2", "qrel1", "qrel2", "dqrel1", "dqrel2")
 
 
 def test_model_structure_dependencies():
-    """The input part of the dependencies is exactly INTERFACE.md's (ddq1/ddq2 on tau1,
+    """The input part of the dependencies is exactly docs/fmus.md's (ddq1/ddq2 on tau1,
     tau2, nothing else on an input); the rest are continuous states, the Model Exchange
     knowns (which ones: test_model_structure_covers_the_numerical_sparsity); in
     InitialUnknowns, where the states are calculated, no state."""

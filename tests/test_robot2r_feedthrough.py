@@ -65,7 +65,7 @@ def test_feedthrough_rigid_decoupled():
 
 
 def test_feedthrough_rigid_coupled_with_gravity():
-    """ddq = H(q)^-1 (tau - c(q, q') - g(q)) at a moving, bent state (MODEL.md sec. 1,
+    """ddq = H(q)^-1 (tau - c(q, q') - g(q)) at a moving, bent state (docs/model.md sec. 1,
     computed here), for several torques set at the same communication point."""
     p = dict(g=9.81, q1_0=0.4, q2_0=-0.7, dq1_0=0.3, dq2_0=-0.5)
     inst = new_robot(params=p, inputs=dict(tau1=20.0, tau2=10.0))

@@ -1,4 +1,4 @@
-"""Independent physical truths of the Robot2R FMU (MODEL.md sec. 1-2), computed here.
+"""Independent physical truths of the Robot2R FMU (docs/model.md sec. 1-2), computed here.
 
 - energy: conserved by the frictionless rigid arm (with and without gravity; the
   energy output is 1/2 q'^T H q' + V), by elastic backlash and undamped flexible joints;
@@ -43,7 +43,7 @@ from fmpy.fmi2 import fmi2OK  # after the FMU check: the import above
 
 # =================================================================== 7. energy
 def test_energy_conserved_frictionless_rigid_coupled():
-    """Zero torque, initial velocities: the energy output is MODEL.md's 1/2 q'^T H q'
+    """Zero torque, initial velocities: the energy output is docs/model.md's 1/2 q'^T H q'
     (computed here from the outputs) and stays constant to 1e-7 relative over 5 s, with
     and without gravity."""
     for p in (dict(dq1_0=1.0, dq2_0=-2.0), dict(dq1_0=1.0, dq2_0=-2.0, g=9.81, q1_0=0.3)):
@@ -121,7 +121,7 @@ def test_joint1_momentum_of_the_coupled_arm(model1, model2, extra):
     (Noether): the momentum conjugate to q1, P1 = (L(q) q')_1 + J_1M qm1' (motor locked:
     H11 q1' + H12 q2'), obeys dP1/dt = tau1 through impacts, sticking of joint 2 (its
     friction is internal) and the spring of a flexible joint: P1 = tau1 t. This checks the
-    generalized impact law of MODEL.md on the coupled arm: the impulse of joint 1 acts on
+    generalized impact law of docs/model.md on the coupled arm: the impulse of joint 1 acts on
     motor 1 and link coordinate 1 with opposite signs, that of joint 2 does not enter P1."""
     tau = (0.8, -0.6) if model2 != 1 else (0.8, -7.0)
     r = simulate(dict(model1=model1, model2=model2, tau1=tau[0], tau2=tau[1], **extra), stop=3.0)
@@ -169,7 +169,7 @@ def test_single_impact_obeys_the_generalized_impact_law():
     (1, -2) rad/s: the link's velocity changes through the coupling while the free motor
     coasts, until it hits a side of the play. The impact is bracketed by bisection on the
     step size (fmi2SetFMUstate between trials) to ~1e-12 s, and the velocities just
-    before and after obey MODEL.md sec. 2: the impulse p acts on motor 2 (jump -p / J_M)
+    before and after obey docs/model.md sec. 2: the impulse p acts on motor 2 (jump -p / J_M)
     and on link coordinate 2 (jump H(q)^-1 e_2 p), and the relative velocity reverses by
     the factor eps."""
     eps2 = 0.5
@@ -230,7 +230,7 @@ DEGENERATE_CASES = [
 @pytest.mark.parametrize("params,tol", [c[1:] for c in DEGENERATE_CASES],
                          ids=[c[0] for c in DEGENERATE_CASES])
 def test_degenerate_joints_reduce_to_the_rigid_arm(params, tol):
-    """MODEL.md sec. 2: backlash without play is a permanent contact (the side changes
+    """docs/model.md sec. 2: backlash without play is a permanent contact (the side changes
     without an impact when the torque reverses), friction with K = B = Fs = 0 is no
     friction, a very stiff undamped spring is nearly rigid: under the same sign-changing
     torques the coupled arm moves as the rigid one."""

@@ -97,7 +97,7 @@ def test_step_budget_discard_and_recovery(case):
     shown = show(r["messages"])
     assert r["status"] == fmi2Discard, f"doStep status {r['status']}, expected fmi2Discard:\n{shown}"
     discards = [mm for mm in r["messages"] if mm[1] == fmi2Discard]
-    assert discards, f"fmi2Discard without a message (README: discards are always logged):\n{shown}"
+    assert discards, f"fmi2Discard without a message (docs/fmus.md: discards are always logged):\n{shown}"
     assert re.search(r"budget|max_steps", discards[0][3]), f"the message does not say why:\n{shown}"
     t, h, last = r["t"], r["h"], r["last_ok"]
     assert t <= last < t + h, f"fmi2LastSuccessfulTime = {last!r} outside [{t}, {t + h})"

@@ -54,7 +54,7 @@ def test_simulate_rigid_decoupled_closed_form():
     close(r["energy"], 0.5 * (J_RIGID[0] * r["dq1"] ** 2 + J_RIGID[1] * r["dq2"] ** 2), "energy",
           tol=1e-13)
     assert abs(r["q1"][-1]) > 0.1, "case setup: the arm hardly moved"
-    # the decoupled plant has no gravity (MODEL.md: drop c and g), and no potential energy
+    # the decoupled plant has no gravity (docs/model.md: drop c and g), and no potential energy
     q0 = (0.3, -1.1)
     r = simulate(dict(decoupled=True, g=9.81, q1_0=q0[0], q2_0=q0[1], tau1=tau[0], tau2=tau[1]),
                  stop=1.0)

@@ -1,5 +1,5 @@
 //! `jointdf predict`: limit-cycle predictions for one plant/controller pair, the
-//! solutions of `N_c(a, w) = -1/N_p(a, w)` in a box (MODEL.md sec. 4).
+//! solutions of `N_c(a, w) = -1/N_p(a, w)` in a box (docs/model.md sec. 4).
 //!
 //! ```text
 //! jointdf predict --joint 2 --plant backlash --eps 0.8 --controller vsc --order 1
@@ -19,7 +19,7 @@
 //! Plant and controller parameters as in `jointdf df` (FMU names). Each predicted limit
 //! cycle: amplitude of the link position (= of the error) [rad], frequency [rad/s],
 //! stability (Loeb), distortion estimate, residual `|1 + N_c N_p|`. JSON: the list
-//! under `prediction`, each with INTERFACE.md's keys `amplitude`, `frequency`, `stable`
+//! under `prediction`, each with docs/fmus.md's keys `amplitude`, `frequency`, `stable`
 //! and the rest of [`jointdf_df::Prediction`]. `--svg`: `N_c` and `-1/N_p` overlaid with
 //! the intersections marked.
 

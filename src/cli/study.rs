@@ -1,6 +1,6 @@
 //! `jointdf study`: the paper reproduced. Every case is predicted by the describing
 //! function engine (`jointdf-df`, decoupled joint) and co-simulated with the real FMUs
-//! (`jointdf::harness`), and the two are compared; the paper's claims (MODEL.md sec. 5)
+//! (`jointdf::harness`), and the two are compared; the paper's claims (docs/model.md sec. 5)
 //! are decided from the cases. Writes `DIR/report.md`, `DIR/results.json` and SVG
 //! figures.
 //!

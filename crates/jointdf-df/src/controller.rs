@@ -1,4 +1,4 @@
-//! Controller describing functions `N_c(a, w)` (MODEL.md sec. 4).
+//! Controller describing functions `N_c(a, w)` (docs/model.md sec. 4).
 //!
 //! Input `e(t) = a cos(w t)`, `N_c = T1 / a` with `T1` the first Fourier coefficient of the
 //! controller output (see [`crate::harmonic`]).

@@ -202,7 +202,7 @@ fn solve_complex(
     x.iter().take(n).all(|v| v.is_finite()).then_some(x)
 }
 
-/// The link inertia `L(q)` at `q2 = q_ref[1]` (MODEL.md sec. 1, without the J terms) and
+/// The link inertia `L(q)` at `q2 = q_ref[1]` (docs/model.md sec. 1, without the J terms) and
 /// the gravity stiffness `dg/dq` at `q_ref`; with `decoupled`, the constant diagonal
 /// and no gravity (as the physics' decoupled plant).
 pub fn link_matrices(p: &RobotParams, q_ref: [f64; 2]) -> ([[f64; 2]; 2], [[f64; 2]; 2]) {

@@ -1,6 +1,6 @@
 //! Harmonic analysis: fundamental, DC and distortion of periodic signals.
 //!
-//! Convention (MODEL.md sec. 4): the first Fourier coefficient of a `T`-periodic signal
+//! Convention (docs/model.md sec. 4): the first Fourier coefficient of a `T`-periodic signal
 //! `y(t)`, `w = 2 pi / T`, is
 //!
 //! ```text

@@ -1,5 +1,5 @@
 //! Describing functions and limit-cycle prediction for the jointdf robot joints
-//! (MODEL.md sec. 4).
+//! (docs/model.md sec. 4).
 //!
 //! * [`controller`]: controller DFs `N_c(a, w)` (VSC FOM/SOM and PID in closed form,
 //!   checked against a numerical harmonic analysis of the physics' controllers; generic

@@ -1,4 +1,4 @@
-//! Plant describing functions `N_p(a, w)` of one decoupled joint (MODEL.md sec. 4):
+//! Plant describing functions `N_p(a, w)` of one decoupled joint (docs/model.md sec. 4):
 //! torque in, link position out, `N_p = Q1 / T1`, `a = |Q1|`; charts show `-1/N_p`.
 //!
 //! | variant | how | `-1/N_p` |
@@ -173,7 +173,7 @@ fn check(name: &str, v: f64, positive: bool) -> Result<(), DfError> {
 }
 
 /// Decoupled link inertia of joint `joint` (0 or 1): `(m1+m2) r1^2 + m2 r2^2` or
-/// `m2 r2^2` (MODEL.md sec. 1).
+/// `m2 r2^2` (docs/model.md sec. 1).
 pub fn link_inertia(p: &RobotParams, joint: usize) -> f64 {
     if joint == 0 {
         (p.m1 + p.m2) * p.r1 * p.r1 + p.m2 * p.r2 * p.r2

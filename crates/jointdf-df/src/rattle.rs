@@ -1,6 +1,6 @@
 //! Periodic-impact solutions ("rattles") of a backlash joint under a VSC: the
 //! small cycles inside the play that no sinusoidal-torque DF represents (under a sinusoid
-//! the link either rests or moves by at least 0.3-0.45 h, README "Findings").
+//! the link either rests or moves by at least 0.3-0.45 h, docs/study.md, "Findings in brief").
 //!
 //! # Formulation
 //!
@@ -11,7 +11,7 @@
 //! flight; the impulsive acceleration at an impact is an instant the controller does not
 //! see), so the torque `sat(K sigma)` is piecewise linear in time and the motor's motion
 //! `J_M q_m'' = tau` is a piecewise polynomial: the flow from impact to impact is exact.
-//! Impacts: momentum conserved, relative velocity reversed by `eps` (MODEL.md eq. 4).
+//! Impacts: momentum conserved, relative velocity reversed by `eps` (docs/model.md eq. 4).
 //!
 //! The orbit sought is the symmetric one with one impact per half period: just after an
 //! impact on the `+h/2` wall the state is `x = (q0, v, v_m)` (`q_m = q0 + h/2`); the
@@ -703,7 +703,7 @@ pub fn rattles_seen(
 /// (the study's other loop). Between impacts the links obey
 /// `M [q_t'', q_o''] = [0, tau_o]`, `M = [[m_tt, m_to], [m_to, m_oo]]` (`m_oo` with the
 /// other joint's motor), so the link accelerates as the other loop answers the impacts'
-/// reaction; an impact's impulse acts on the motor and on the link coordinate (MODEL.md
+/// reaction; an impact's impulse acts on the motor and on the link coordinate (docs/model.md
 /// sec. 2), so on both links through `M^-1`.
 #[derive(Clone, Debug)]
 pub struct RattleArm {
@@ -718,7 +718,7 @@ pub struct RattleArm {
 }
 
 impl RattleArm {
-    /// The arm `p` at rest at `q = 0` (MODEL.md sec. 1, `C2 = 1`), joint `joint` (0 or 1)
+    /// The arm `p` at rest at `q = 0` (docs/model.md sec. 1, `C2 = 1`), joint `joint` (0 or 1)
     /// under test, the other joint rigid (its motor and gear on its diagonal) under
     /// `other`.
     pub fn from_robot(p: &RobotParams, joint: usize, eps: f64, other: VscParams) -> Self {

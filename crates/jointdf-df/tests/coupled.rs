@@ -1,6 +1,6 @@
 //! The coupled prediction ([`jointdf_df::coupled`]) against independent checks:
 //! (a) the eigenvalues of the linearized coupled closed loop, a state matrix built here
-//! from the physics crate's own mass matrix (read from its accelerations) and MODEL.md's
+//! from the physics crate's own mass matrix (read from its accelerations) and docs/model.md's
 //! joint equations, decomposed by nalgebra; (b) the Schur-complement limits of a free
 //! and a clamped other joint; (c) the flexible joint 2's resonance on the coupled arm.
 
@@ -97,7 +97,7 @@ fn lin_of(c: &ControllerDf) -> Lin {
 }
 
 /// Eigenvalues of the closed loop of both joints (rigid or flexible, each with its
-/// linear controller), linearized at rest at `q`, from MODEL.md's equations:
+/// linear controller), linearized at rest at `q`, from docs/model.md's equations:
 /// `L(q) q'' = K_m (q_m - q)` (flexible) or `(L + J_M diag) q'' = tau` (rigid) and
 /// `J_M q_m'' + B_m q_m' + K_m (q_m - q) = tau`.
 fn closed_loop_eigenvalues(p: &RobotParams, q: [f64; 2], ctrl: [Lin; 2]) -> Vec<(f64, f64)> {

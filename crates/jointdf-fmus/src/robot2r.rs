@@ -1,5 +1,5 @@
 //! The Robot2R FMU: the coupled 2R arm with per-joint friction, dynamic backlash or
-//! flexibility (MODEL.md sec. 1-2), on the physics of `jointdf_physics::robot`.
+//! flexibility (docs/model.md sec. 1-2), on the physics of `jointdf_physics::robot`.
 
 use fmi2_export::{
     Causality::*, EventUpdate, Events, Model, ModelExchangeInfo, ModelInfo, StepOutcome, Variable,

@@ -1,4 +1,4 @@
-//! The VSC FMU: one joint's variable structure controller (MODEL.md sec. 3).
+//! The VSC FMU: one joint's variable structure controller (docs/model.md sec. 3).
 
 use fmi2_export::{
     Causality::*, Events, Model, ModelExchangeInfo, ModelInfo, StepOutcome, Variable,

@@ -140,7 +140,7 @@ fn sane(outcome: &Outcome) -> bool {
     matches!(outcome, Outcome::Ran(s) if !s.is_empty())
 }
 
-/// Parameters of each model that must be > 0 (MODEL.md, README): zero is refused.
+/// Parameters of each model that must be > 0 (docs/model.md, docs/fmus.md): zero is refused.
 fn must_be_positive(model: &str, name: &str) -> bool {
     match model {
         "VSC" | "PID" => name == "tau_max",

@@ -1,5 +1,5 @@
 //! What a simulated trajectory did: converged, limit cycle, diverging or irregular, with
-//! the amplitude and frequency of the steady oscillation (MODEL.md sec. 5).
+//! the amplitude and frequency of the steady oscillation (docs/model.md sec. 5).
 //!
 //! Input: the error `e(t)` sampled at the communication points (uniform step). The
 //! steady-state window is the last `window` fraction of the run (transients discarded).
@@ -23,7 +23,7 @@ use serde::Serialize;
 mod state;
 pub use state::{Evidence, StateSettings, Verdict, classify_run, classify_state};
 
-/// Classes of INTERFACE.md's `simulation.class`.
+/// Classes of docs/fmus.md's `simulation.class`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Class {
@@ -49,7 +49,7 @@ impl Class {
         }
     }
 
-    /// The class among INTERFACE.md's four values of `simulation.class`: a drifting or
+    /// The class among docs/fmus.md's four values of `simulation.class`: a drifting or
     /// unresolved oscillation is sustained and not a limit cycle about a static offset
     /// (nor one whose frequency is known), so "irregular".
     pub fn interface(self) -> Class {

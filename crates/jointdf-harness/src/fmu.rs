@@ -387,12 +387,12 @@ impl Fmu {
         &self.vars
     }
 
-    /// Value reference of `name`, which must exist (an interface fact of INTERFACE.md).
+    /// Value reference of `name`, which must exist (an interface fact of docs/fmus.md).
     pub fn vr(&self, name: &str) -> Result<u32, Error> {
         self.var(name).map(|v| v.vr).ok_or_else(|| Error::Import {
             path: self.path.clone(),
             message: format!(
-                "{} has no variable \"{name}\" (INTERFACE.md names it)",
+                "{} has no variable \"{name}\" (docs/fmus.md names it)",
                 self.model_identifier
             ),
         })

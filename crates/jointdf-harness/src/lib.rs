@@ -45,7 +45,7 @@
 //! that depends directly on an input connected to a robot output that depends directly on
 //! an input connected to a controller output (a cycle of direct feedthrough through the
 //! connections). The second-order VSC closes one: its `tau` depends on `ddq`, and the
-//! robot's `ddq1`, `ddq2` depend directly on `tau1`, `tau2` (MODEL.md sec. 3). (The VSC
+//! robot's `ddq1`, `ddq2` depend directly on `tau1`, `tau2` (docs/model.md sec. 3). (The VSC
 //! declares `tau` dependent on `ddq` for both surface orders; for the first-order surface
 //! the loop is solved in one iteration, with the same result as plain stepping.)
 //!
@@ -57,7 +57,7 @@
 //! the master evaluates `r` by setting `tau1, tau2` on the robot and reading `ddq1,
 //! ddq2`, setting them on the controllers and reading their `tau` (FMI 2.0 lets an
 //! importer set inputs and read outputs any number of times at a communication point, and
-//! INTERFACE.md guarantees the outputs are recomputed). It solves `r = 0` by damped Newton
+//! docs/fmus.md guarantees the outputs are recomputed). It solves `r = 0` by damped Newton
 //! with a finite-difference 2x2 Jacobian, from the previous step's torque (whose
 //! evaluation is the plain exchange, so it costs nothing), down to `|r| < 1e-12`. The
 //! Jacobian of the previous communication point is tried first and recomputed only when
@@ -69,7 +69,7 @@
 //! friction breakaway with `Fs > Kc`, bisection ends at the jump and the residual is
 //! reported in [`RunStats`]). The applied torque is the controllers' output at the root.
 //!
-//! This is the "equivalent, documented method" of MODEL.md sec. 3 to a rollback
+//! This is the "equivalent, documented method" of docs/model.md sec. 3 to a rollback
 //! iteration: a rollback master would save the FMU states, step, compare and restore,
 //! and converge to the same torque (with the torque held over the step, the acceleration
 //! the controller must see at `t_k` is the robot's feedthrough output at `t_k`, which the

@@ -341,7 +341,7 @@ impl Flow for SampledLoop {
     }
 }
 
-/// The continuous-time loop of one decoupled joint (MODEL.md sec. 1-3, no `c`, no `g`),
+/// The continuous-time loop of one decoupled joint (docs/model.md sec. 1-3, no `c`, no `g`),
 /// controller inside the integration: the torque a function of the state at every
 /// instant. The physics [`Robot`] takes torques held over an `advance`, not a function of
 /// the state, so this is its own right-hand side on the physics crate's parameter types,

@@ -1,5 +1,5 @@
 //! The continuous-time loop of the whole arm ([`ContinuousArm`]): both joints, coupled
-//! or decoupled (MODEL.md sec. 1-3), each rigid or flexible under its own controller,
+//! or decoupled (docs/model.md sec. 1-3), each rigid or flexible under its own controller,
 //! the torques functions of the state at every instant. The free coordinates are
 //! [`ArmState`](crate::arm::ArmState)'s (per joint `q, q'` and, flexible, `qm - q, qm'`),
 //! so the co-simulation's last state seeds it as it seeds the

@@ -1,5 +1,5 @@
 //! The continuous-time loop of the coupled arm ([`ContinuousArm`]): its accelerations are
-//! the physics crate's Robot's (a second implementation of MODEL.md sec. 1-2), its
+//! the physics crate's Robot's (a second implementation of docs/model.md sec. 1-2), its
 //! trajectory is the limit of the sampled loop as the step goes to 0, and the orbit of
 //! the study's coupled case (joint 2 flexible, SOM-VSC; joint 1 rigid, FOM-VSC) has the
 //! period of a sampled loop with a fine step (h = 20 us).

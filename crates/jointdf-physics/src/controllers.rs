@@ -1,6 +1,6 @@
 //! The joint controllers of the paper (sec. 3, Fig. 4) and a PID for comparison.
 //!
-//! Error convention (MODEL.md sec. 3): `e = q_ref - q`, `e' = dq_ref - dq`,
+//! Error convention (docs/model.md sec. 3): `e = q_ref - q`, `e' = dq_ref - dq`,
 //! `e'' = ddq_ref - ddq`. Every controller output is saturated at `tau_max`.
 
 use serde::{Deserialize, Serialize};

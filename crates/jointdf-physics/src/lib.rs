@@ -3,7 +3,7 @@
 //!
 //! * [`ode`]: an embedded Dormand–Prince 5(4) stepper with dense output and event
 //!   location, fixed-size state, no allocation per step.
-//! * [`robot`]: the coupled 2R arm of MODEL.md sec. 1-2 with a rigid, friction, backlash
+//! * [`robot`]: the coupled 2R arm of docs/model.md sec. 1-2 with a rigid, friction, backlash
 //!   or flexible joint each, as a hybrid system ([`Robot`]); the FMU `Robot2R` wraps it.
 //! * `controllers`: the VSC and PID controllers of sec. 3.
 //!

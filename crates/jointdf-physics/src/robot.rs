@@ -1,10 +1,10 @@
-//! The coupled 2R arm with a phenomenon per joint (MODEL.md sec. 1-2).
+//! The coupled 2R arm with a phenomenon per joint (docs/model.md sec. 1-2).
 //!
 //! # Equations
 //!
 //! Coordinates: link angles `q = (q1, q2)` (`q2` relative to link 1) and, for a joint
 //! whose motor is a separate body (backlash, flexible), the motor angle `qm_i`. With
-//! `L(q)` the links' inertia matrix (MODEL.md's symmetric `H` without the `J` terms),
+//! `L(q)` the links' inertia matrix (docs/model.md's symmetric `H` without the `J` terms),
 //! the link inertia used here is
 //!
 //! ```text

@@ -2,7 +2,7 @@
 
 use jointdf_physics::{JointModel, Robot, RobotParams};
 
-/// MODEL.md sec. 1, written out independently of the crate: `[q1, q2, dq1, dq2]'`.
+/// docs/model.md sec. 1, written out independently of the crate: `[q1, q2, dq1, dq2]'`.
 fn reference_rhs(p: &RobotParams, tau: [f64; 2], x: [f64; 4]) -> [f64; 4] {
     let (m1, m2, r1, r2, g) = (p.m1, p.m2, p.r1, p.r2, p.g);
     let (c1, c2, s2) = (x[0].cos(), x[1].cos(), x[1].sin());

@@ -10,7 +10,7 @@ const MODELS: [JointModel; 4] = [
     JointModel::Flexible,
 ];
 
-/// FOM-VSC of MODEL.md sec. 3 (K = 10, c = 2.5, tau_max = 10), written here so that
+/// FOM-VSC of docs/model.md sec. 3 (K = 10, c = 2.5, tau_max = 10), written here so that
 /// the test does not depend on the controllers module.
 fn vsc(q_ref: f64, q: f64, dq: f64) -> f64 {
     let e = q_ref - q;

@@ -1,4 +1,4 @@
-//! `jointdf df`: describing functions on their own (MODEL.md sec. 4).
+//! `jointdf df`: describing functions on their own (docs/model.md sec. 4).
 //!
 //! ```text
 //! jointdf df controller --type vsc --order 2 [--K 10 --tau_max 10 --xi 2.5 --omega_n 10]
@@ -12,7 +12,7 @@
 //!
 //! Parameter names are the FMUs' variable names (`K tau_max c xi omega_n`, `Kp Ki Kd`;
 //! for the joint chosen by `--joint`: `Kc Bv Fs h eps Km Bm`; the arm: `m1 m2 r1 r2 J1m
-//! J2m J1g J2g`); `--tau-max` and `--omega-n` are accepted too. Defaults are MODEL.md's.
+//! J2m J1g J2g`); `--tau-max` and `--omega-n` are accepted too. Defaults are docs/model.md's.
 //! This module also holds the parameter sets and the builders that `jointdf predict`
 //! shares.
 

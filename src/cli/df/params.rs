@@ -155,7 +155,7 @@ pub(crate) fn reject_unused(
     Ok(())
 }
 
-/// The controller DF of type `kind` with the given parameters (defaults: MODEL.md).
+/// The controller DF of type `kind` with the given parameters (defaults: docs/model.md).
 pub fn build_controller(kind: &str, p: &ControllerParams) -> Result<ControllerDf, Failure> {
     let given_flags = [
         ("order", p.order.is_some()),
@@ -237,7 +237,7 @@ pub fn build_controller(kind: &str, p: &ControllerParams) -> Result<ControllerDf
     Ok(c)
 }
 
-/// The plant DF of model `model` at joint `p.joint` (defaults: MODEL.md).
+/// The plant DF of model `model` at joint `p.joint` (defaults: docs/model.md).
 pub fn build_plant(model: &str, p: &PlantParams) -> Result<PlantDf, Failure> {
     match build_arm(model, p, true)? {
         Arm::Linear(g) => Ok(g),

@@ -200,7 +200,7 @@ impl Case {
 
     /// What the case sets on Robot2R (FMU names): the model of the joint under test and
     /// its phenomenon's parameter, its initial displacement, the coupling. Everything
-    /// else keeps the FMU's start values (MODEL.md's tables).
+    /// else keeps the FMU's start values (docs/model.md's tables).
     pub(super) fn robot_table(&self) -> Vec<(String, ParamValue)> {
         let j = self.joint;
         let model = match self.plant {

@@ -1,4 +1,4 @@
-//! The decisions on the paper's claims (MODEL.md sec. 5), as pure functions of the
+//! The decisions on the paper's claims (docs/model.md sec. 5), as pure functions of the
 //! evidence: each takes the facts of the cases that bear on its claim (what was predicted,
 //! what was simulated, the cases' own parameters) and returns a [`Verdict`]. No evidence
 //! is [`Verdict::NotDecided`], never "confirmed": a claim decided over an empty set of
@@ -213,7 +213,7 @@ mod tests {
     fn claim2_needs_every_tuning_to_intersect() {
         assert_eq!(claim2(&[true, true]), Confirmed);
         assert_eq!(claim2(&[true, false]), Refuted);
-        // The criterion: J = 9 (joint 2 decoupled, MODEL.md), B = 0.5.
+        // The criterion: J = 9 (joint 2 decoupled, docs/model.md), B = 0.5.
         assert!(pid_linear_loop_unstable(1.0, 10.0, 1.0, 9.0, 0.5));
         assert!(!pid_linear_loop_unstable(50.0, 10.0, 20.0, 9.0, 0.5));
         // On the boundary Ki J = (Kd + B) Kp it is not unstable.

@@ -11,7 +11,7 @@ use super::cases::{Case, Plant};
 /// ([`classify::classify_run`]).
 #[derive(Clone, Debug, Serialize)]
 pub struct Simulation {
-    /// INTERFACE.md's class: "converged", "limit_cycle", "diverging" or "irregular" (a
+    /// docs/fmus.md's class: "converged", "limit_cycle", "diverging" or "irregular" (a
     /// drifting or unresolved oscillation is "irregular" here; `regime` says which).
     #[serde(serialize_with = "interface_class")]
     pub class: Class,

@@ -70,7 +70,7 @@ fn cell(
             "converged"
         },
         predicted_frequency: stable.map(|p| p.frequency),
-        // The map's four classes (INTERFACE.md's).
+        // The map's four classes (docs/fmus.md's).
         simulated: b.class.interface(),
         simulated_frequency: b.frequency,
     })

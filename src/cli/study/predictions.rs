@@ -80,7 +80,7 @@ pub struct CoupledModel {
 #[derive(Clone, Debug, Serialize)]
 pub struct CoupledPrediction {
     pub model: CoupledModel,
-    /// The predicted limit cycles (INTERFACE.md's keys `amplitude`, `frequency`, `stable`).
+    /// The predicted limit cycles (docs/fmus.md's keys `amplitude`, `frequency`, `stable`).
     pub cycles: Vec<Prediction>,
     pub error: Option<String>,
     /// `-1/N_p` of both plant models over the frequency, for the overlay figure (joints

@@ -9,7 +9,7 @@ use super::claims::{self as decide, Verdict, median};
 use super::figures::{Figures, GainMap};
 use super::{CaseResult, Controller, Plant, Results};
 
-/// A claim of the paper (MODEL.md sec. 5) and the project's verdict.
+/// A claim of the paper (docs/model.md sec. 5) and the project's verdict.
 #[derive(Clone, Debug, Serialize)]
 pub struct Claim {
     pub number: usize,
@@ -521,7 +521,7 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
         s,
         "## Method\n\n- Plant DFs: rigid and flexible in closed form; friction and backlash from the periodic \
          steady state of the same physics code as the Robot2R FMU under a sinusoidal torque (long-window \
-         average where the backlash response is not periodic).\n- Controller DFs: closed forms of MODEL.md \
+         average where the backlash response is not periodic).\n- Controller DFs: closed forms of docs/model.md \
          sec. 4 (the paper's printed 6b/7b are wrong), checked against numerical harmonic analysis.\n\
          - Classification of a simulation, from the whole state of both joints (positions, velocities, \
          torques, energy, impacts; each case's `simulation.reason` and `evidence` in results.json): \

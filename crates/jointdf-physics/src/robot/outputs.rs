@@ -10,7 +10,7 @@ use super::modes::{Hybrid, JointMode};
 use super::params::{JointModel, JointParams, RobotParams};
 use jointdf_util::det2;
 
-/// Outputs of the arm at one time (INTERFACE.md's Robot2R outputs).
+/// Outputs of the arm at one time (docs/fmus.md's Robot2R outputs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Outputs {
     /// Link angles (rad) (`q1`, `q2`).

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-/// The phenomenon at one joint (MODEL.md sec. 2). The discriminants are the FMU's
+/// The phenomenon at one joint (docs/model.md sec. 2). The discriminants are the FMU's
 /// Integer codes of `model1`, `model2`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum JointModel {
@@ -105,7 +105,7 @@ impl Default for SolverParams {
     }
 }
 
-/// All parameters of the Robot2R model (MODEL.md sec. 1-2), on the joint side, SI units.
+/// All parameters of the Robot2R model (docs/model.md sec. 1-2), on the joint side, SI units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobotParams {
     /// Tip mass of link 1 (kg). FMU `m1`.
@@ -140,7 +140,7 @@ pub struct RobotParams {
 }
 
 impl Default for RobotParams {
-    /// MODEL.md defaults: Table I (m1 = 0.5, m2 = 6.25 kg, r1 = 1.0, r2 = 0.8 m,
+    /// docs/model.md defaults: Table I (m1 = 0.5, m2 = 6.25 kg, r1 = 1.0, r2 = 0.8 m,
     /// Jim = 1.0, Jig = 4.0 kg m^2), Tables II-IV for the joints, g = 0, both joints
     /// rigid, coupled, at rest at q = 0; solver `rtol = 1e-8`, `atol = 1e-10`,
     /// `h_max = 1e-2`, `max_steps = 100_000`.
@@ -167,7 +167,7 @@ impl Default for RobotParams {
 /// A parameter that fails validation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ParamError {
-    /// The INTERFACE.md variable name, e.g. `"eps2"`, `"m1"`, `"Fs1"`, `"rtol"`.
+    /// The docs/fmus.md variable name, e.g. `"eps2"`, `"m1"`, `"Fs1"`, `"rtol"`.
     pub name: &'static str,
     /// What is wrong, e.g. `"eps2 = 1.5 is outside [0, 1]"`.
     pub message: String,
@@ -254,7 +254,7 @@ impl RobotParams {
     /// `0 <= eps <= 1`, `h >= 0`, `Kc >= 0`, `Bv >= 0`, `Fs >= Kc`, `Km > 0`, `Bm >= 0`
     /// (for both joints whatever their model); `rtol` in `(0, 0.1)`, `atol > 0`,
     /// `h_max > 0`, `max_steps >= 1`; `g`, `q0`, `dq0` finite (any sign). The first
-    /// failure is returned, named as in INTERFACE.md.
+    /// failure is returned, named as in docs/fmus.md.
     pub fn validate(&self) -> Result<(), ParamError> {
         positive("m1", self.m1)?;
         positive("m2", self.m2)?;
