@@ -472,7 +472,8 @@ pub fn markdown(r: &Value) -> String {
     let _ = writeln!(
         t,
         "<!-- Written by `jointdf study` (src/cli/study/findings.rs) from results.json: do not \
-         edit. A test checks this page against docs/results.json. -->\n"
+         edit. A test checks this page against docs/results.json; `bash \
+         scripts/update_findings.sh` rewrites both from a fresh study. -->\n"
     );
     let n = cases(r).len();
     let points: usize = r["gain_maps"].as_array().map_or(0, |ms| {
