@@ -1,4 +1,4 @@
-"""The benchmark of issue 8, run by bench/run.sh (which builds everything first).
+"""The closed-loop benchmark (the race), run by bench/run.sh (which builds everything first).
 
 One process tree: this script starts every variant as a child process, R times each,
 the repetitions interleaved (round robin, so that the load of a shared machine falls on
@@ -27,7 +27,7 @@ whole study (`jointdf study --quick` and `jointdf study`).
 
 usage: python bench/run.py --race BIN --jointdf BIN --df-map BIN --fmu-dir DIR
        [--repeat R] [--quick] [--skip-df] [--skip-study] [--out DIR]
-Writes DIR/results.json and DIR/results.md (the tables of bench/README_PERFORMANCE.md).
+Writes DIR/results.json and DIR/results.md (the tables of docs/performance.md).
 """
 
 import argparse

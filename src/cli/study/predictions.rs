@@ -1,5 +1,5 @@
 //! Stage 2 of the study: the DF predictions of each case's decoupled joint, and of a
-//! coupled case's joint on the coupled arm (issue 17); the periodic-impact (rattle)
+//! coupled case's joint on the coupled arm; the periodic-impact (rattle)
 //! orbits of a backlash joint under a VSC inside the play, which no DF represents.
 
 use jointdf_df::{
@@ -80,7 +80,7 @@ pub struct CoupledModel {
 #[derive(Clone, Debug, Serialize)]
 pub struct CoupledPrediction {
     pub model: CoupledModel,
-    /// The predicted limit cycles (INTERFACE.md's keys `amplitude`, `frequency`, `stable`).
+    /// The predicted limit cycles (docs/fmus.md's keys `amplitude`, `frequency`, `stable`).
     pub cycles: Vec<Prediction>,
     pub error: Option<String>,
     /// `-1/N_p` of both plant models over the frequency, for the overlay figure (joints
