@@ -34,7 +34,7 @@ fn rattle(joint: &str, eps: &str, order: &str, extra: &[&str]) -> Value {
     json(&args)["rattle"].clone()
 }
 
-/// The saturated SOM rattle by hand (jointdf-df `rattle` derives the same): under the
+/// The saturated SOM rattle by hand (jointdf-orbit `rattle` derives the same): under the
 /// constant torque `T = tau_max` the gap closes in `t` with `t^2 = 2 h J_M (1 - eps) /
 /// (T (1 + eps))` (the half period), the link's peak is `h J_M / (2 (J_M + J_L))`, the
 /// link's speed `2 peak / t`, and the torque stays saturated while the surface's velocity

@@ -1,7 +1,7 @@
 //! The study's `j1-backlash-eps0.8-som-vsc-coupled` (joint 1 backlash eps 0.8 under the
 //! Fig. 5 SOM-VSC, joint 2 rigid under the FOM-VSC, coupled arm) is co-simulated at 1 ms
 //! from 0.3 rad with a fundamental amplitude about 30 % below its coupled-arm rattle
-//! orbit (jointdf-df `rattle::coupled_rattle`), in frequency within 2 %. The orbit's
+//! orbit (jointdf-orbit `rattle::coupled_rattle`), in frequency within 2 %. The orbit's
 //! torque is continuous in time; the co-simulation holds it over each communication step.
 //! At finer steps the co-simulated cycle is the orbit: within 10 % in amplitude and 3 % in
 //! frequency at 0.25 ms and 0.1 ms, its mean error inside the orbit's band
@@ -11,7 +11,7 @@
 
 use jointdf::classify;
 use jointdf::harness::{self, Fmus, Joint, RunOptions, Scenario, Value};
-use jointdf_df::rattle::{RattleArm, RattleJoint, coupled_rattle, rattles_in_play};
+use jointdf_orbit::rattle::{RattleArm, RattleJoint, coupled_rattle, rattles_in_play};
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::{JointModel, RobotParams};
 

@@ -1,7 +1,7 @@
 //! Backlash loops under a VSC with more than one attractor, on the real FMUs (1 ms
 //! steps, 40 s, classified from the whole state): from the study's start (0.3 rad off
 //! the reference) the loop comes to rest or wanders, from 0.02 rad it settles on the
-//! rattle the periodic-impact model predicts (jointdf-df `rattle`), which the study's
+//! rattle the periodic-impact model predicts (jointdf-orbit `rattle`), which the study's
 //! second start (`second_start` in results.json) then judges.
 //! - decoupled joint 2, eps 0.2, SOM-VSC: rest from 0.3 rad; from 0.02 rad the free
 //!   link's orbit (verdict `stable_band`), its mean error inside the band; the same at
@@ -12,7 +12,7 @@
 
 use jointdf::classify::{self, Class};
 use jointdf::harness::{self, Fmus, Joint, RunOptions, Scenario, Value};
-use jointdf_df::rattle::{Rattle, RattleArm, RattleJoint, coupled_rattles, rattles_in_play};
+use jointdf_orbit::rattle::{Rattle, RattleArm, RattleJoint, coupled_rattles, rattles_in_play};
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::{JointModel, RobotParams};
 

@@ -1,5 +1,5 @@
 //! The SOM-VSC rattle of a backlash joint is a family of cycles neutral in its mean
-//! position (the rattle model's verdict `stable_band`, jointdf-df `rattle.rs` and
+//! position (the rattle model's verdict `stable_band`, jointdf-orbit `rattle/mod.rs` and
 //! `rattle_band.rs`): with the torque saturated over every half period the loop does not
 //! see where the cycle sits inside the band of mean offsets `|m| <= m_e`. Shown on the
 //! real FMUs (decoupled joint 2, backlash eps 0.5, the Fig. 5 SOM gains, 1 ms steps): the
@@ -14,7 +14,7 @@
 //! on the new reference.
 
 use jointdf::harness::{self, Fmus, Joint, Reference, RunOptions, RunResult, Scenario, Value};
-use jointdf_df::rattle::{RattleJoint, rattles_in_play};
+use jointdf_orbit::rattle::{RattleJoint, rattles_in_play};
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::{JointModel, RobotParams};
 

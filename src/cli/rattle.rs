@@ -1,11 +1,11 @@
 //! The periodic-impact (rattle) orbits of a backlash joint under a VSC inside the play
-//! (jointdf-df `rattle`, `rattle_band`), as the study records them and `jointdf predict
+//! (jointdf-orbit `rattle`, `rattle::band`), as the study records them and `jointdf predict
 //! --rattle` prints them: one function for both.
 
-use jointdf_df::rattle::{
+use jointdf_df::{ControllerDf, CoupledPlant, logspace};
+use jointdf_orbit::rattle::{
     Rattle, RattleArm, RattleJoint, coupled_rattles, rattles_in_play, rattles_seen,
 };
-use jointdf_df::{ControllerDf, CoupledPlant, logspace};
 use jointdf_physics::controllers::SurfaceOrder;
 use jointdf_physics::robot::RobotParams;
 use serde::Serialize;

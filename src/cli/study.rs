@@ -69,7 +69,7 @@ pub struct Agreement {
     pub matched: Option<usize>,
     /// Why the case is outside the 10 % frequency agreement, when it is.
     pub note: Option<String>,
-    /// A rattle matched by a band ([`jointdf_df::rattle_band`]): the co-simulated mean
+    /// A rattle matched by a band ([`jointdf_orbit::rattle::band`]): the co-simulated mean
     /// error over the band's half width (`|x| <= 1` inside), and whether it is inside
     /// (within the band's 10 % tolerance).
     #[serde(skip_serializing_if = "Option::is_none")]

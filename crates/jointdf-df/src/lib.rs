@@ -31,9 +31,6 @@ pub mod map;
 pub mod nonlinearity;
 pub mod plant;
 pub mod predict;
-pub mod rattle;
-pub mod rattle_asym;
-pub mod rattle_band;
 
 pub use complex::Complex;
 pub use controller::ControllerDf;

@@ -102,6 +102,7 @@ pub mod continuous_arm;
 pub mod floquet;
 pub mod fourier;
 pub mod ode_flow;
+pub mod rattle;
 pub mod sampled;
 pub mod shoot;
 pub mod stick_slip;

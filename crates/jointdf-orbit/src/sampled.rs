@@ -239,6 +239,66 @@ pub fn sampled_cycle(
     }
 }
 
+/// The sampled run of one cycle measurement: times, the joint's position and velocity,
+/// the state excursion rows of both joints, and the state at the end.
+struct Samples {
+    t: Vec<f64>,
+    q: Vec<f64>,
+    dq: Vec<f64>,
+    excursion: Vec<Vec<f64>>,
+    end: Vec<f64>,
+}
+
+/// `n` steps of `lp` from `x` at `t1`, recorded.
+fn record(
+    lp: &SampledLoop,
+    x: &[f64],
+    t1: f64,
+    n: usize,
+    joint: usize,
+) -> Result<Samples, FlowError> {
+    let (mut t, mut q, mut dq) = (Vec::new(), Vec::new(), Vec::new());
+    let mut excursion: Vec<Vec<f64>> = Vec::new();
+    let end = lp.run_outputs(x, t1, n, |ti, y, _| {
+        t.push(ti);
+        q.push(y.q[joint]);
+        dq.push(y.dq[joint]);
+        let mut row = Vec::new();
+        for j in 0..2 {
+            row.extend([y.q[j], y.dq[j], y.qm[j] - y.q[j], y.dqm[j]]);
+        }
+        excursion.push(row);
+    })?;
+    Ok(Samples {
+        t,
+        q,
+        dq,
+        excursion,
+        end,
+    })
+}
+
+/// The upward crossings of `q`'s mean, then of the trend fitted over those whole cycles
+/// (a linear fit over the raw window would take a partial cycle for a drift).
+fn trend_crossings(t: &[f64], q: &[f64]) -> Vec<f64> {
+    let qm = q.iter().sum::<f64>() / q.len() as f64;
+    let r: Vec<f64> = q.iter().map(|qi| qi - qm).collect();
+    let mut ups = upward_crossings(t, &r);
+    if ups.len() >= 5 {
+        let w = std::f64::consts::TAU / mean_interval(&ups);
+        let (tw, qw) = between(t, q, ups[0], ups[ups.len() - 1]);
+        let (c0, c1, _) = fit(&tw, &qw, w);
+        let tc = tw.iter().sum::<f64>() / tw.len() as f64;
+        let r: Vec<f64> = t
+            .iter()
+            .zip(q)
+            .map(|(ti, qi)| qi - c0 - c1 * (ti - tc))
+            .collect();
+        ups = upward_crossings(t, &r);
+    }
+    ups
+}
+
 fn measure(
     lp: &SampledLoop,
     seed: &[f64],
@@ -249,35 +309,14 @@ fn measure(
     let x = lp.run(seed, t0, s.settle, |_, _, _| {})?;
     let t1 = t0 + s.settle as f64 * h;
     let n = ((s.periods as f64 * s.period_guess / h).ceil() as usize).max(8);
-    let (mut t, mut q, mut dq) = (Vec::new(), Vec::new(), Vec::new());
-    let mut excursion: Vec<Vec<f64>> = Vec::new();
-    let end = lp.run_outputs(&x, t1, n, |ti, y, _| {
-        t.push(ti);
-        q.push(y.q[s.joint]);
-        dq.push(y.dq[s.joint]);
-        let mut row = Vec::new();
-        for j in 0..2 {
-            row.extend([y.q[j], y.dq[j], y.qm[j] - y.q[j], y.dqm[j]]);
-        }
-        excursion.push(row);
-    })?;
-    // crossings of the mean, then of the trend fitted over those whole cycles (a linear
-    // fit over the raw window would take a partial cycle for a drift)
-    let qm = q.iter().sum::<f64>() / q.len() as f64;
-    let r: Vec<f64> = q.iter().map(|qi| qi - qm).collect();
-    let mut ups = upward_crossings(&t, &r);
-    if ups.len() >= 5 {
-        let w = std::f64::consts::TAU / mean_interval(&ups);
-        let (tw, qw) = between(&t, &q, ups[0], ups[ups.len() - 1]);
-        let (c0, c1, _) = fit(&tw, &qw, w);
-        let tc = tw.iter().sum::<f64>() / tw.len() as f64;
-        let r: Vec<f64> = t
-            .iter()
-            .zip(&q)
-            .map(|(ti, qi)| qi - c0 - c1 * (ti - tc))
-            .collect();
-        ups = upward_crossings(&t, &r);
-    }
+    let Samples {
+        t,
+        q,
+        dq,
+        excursion,
+        end,
+    } = record(lp, &x, t1, n, s.joint)?;
+    let ups = trend_crossings(&t, &q);
     if ups.len() < 5 {
         return Ok(SampledCycle {
             end,
@@ -335,33 +374,45 @@ fn measure(
     );
     if settled && s.stability {
         let scale = scales(lp, &excursion[excursion.len() - whole as usize..]);
-        let t_end = t1 + n as f64 * h;
-        let start = cycle.end.clone();
-        // k periods of M whole steps, k <= MAX_PERIODS chosen so that M is nearest to
-        // k T / h: the map then returns nearest to its start along the circle
-        let (k, m) = (1..=MAX_PERIODS)
-            .map(|k| (k, k as f64 * steps_per_period))
-            .min_by(|a, b| {
-                let off = |x: f64| (x - x.round()).abs();
-                off(a.1).total_cmp(&off(b.1))
-            })
-            .map(|(k, x)| (k as f64, x.round() as usize))
-            .unwrap_or((1.0, whole as usize));
-        let mu = step_map_multipliers(lp, &start, t_end, m, &scale, s)?;
-        // the circle's own multiplier: the eigenvalue nearest to 1
-        let per_period = |z: Complex<f64>| z.norm().powf(1.0 / k);
-        let i = (0..mu.len())
-            .min_by(|&a, &b| (mu[a] - 1.0).norm().total_cmp(&(mu[b] - 1.0).norm()))
-            .unwrap_or(0);
-        cycle.tangent = mu.get(i).map(|z| per_period(*z));
-        cycle.multipliers = (0..mu.len())
-            .filter(|&j| j != i)
-            .map(|j| per_period(mu[j]))
-            .collect();
-        cycle.max_multiplier = cycle.multipliers.first().copied();
-        cycle.map_steps = m;
+        add_multipliers(lp, &mut cycle, &scale, t1 + n as f64 * h, s)?;
     }
     Ok(cycle)
+}
+
+/// The multipliers of a settled cycle: of the map of `k` periods of `M` whole steps,
+/// `k <= MAX_PERIODS` chosen so that `M` is nearest to `k T / h` (the map then returns
+/// nearest to its start along the circle), per period; the one nearest to 1 is the
+/// circle's own (`tangent`).
+fn add_multipliers(
+    lp: &SampledLoop,
+    cycle: &mut SampledCycle,
+    scale: &[f64],
+    t_end: f64,
+    s: &CycleSettings,
+) -> Result<(), FlowError> {
+    let start = cycle.end.clone();
+    let whole = cycle.steps_per_period.round();
+    let (k, m) = (1..=MAX_PERIODS)
+        .map(|k| (k, k as f64 * cycle.steps_per_period))
+        .min_by(|a, b| {
+            let off = |x: f64| (x - x.round()).abs();
+            off(a.1).total_cmp(&off(b.1))
+        })
+        .map(|(k, x)| (k as f64, x.round() as usize))
+        .unwrap_or((1.0, whole as usize));
+    let mu = step_map_multipliers(lp, &start, t_end, m, scale, s)?;
+    let per_period = |z: Complex<f64>| z.norm().powf(1.0 / k);
+    let i = (0..mu.len())
+        .min_by(|&a, &b| (mu[a] - 1.0).norm().total_cmp(&(mu[b] - 1.0).norm()))
+        .unwrap_or(0);
+    cycle.tangent = mu.get(i).map(|z| per_period(*z));
+    cycle.multipliers = (0..mu.len())
+        .filter(|&j| j != i)
+        .map(|j| per_period(mu[j]))
+        .collect();
+    cycle.max_multiplier = cycle.multipliers.first().copied();
+    cycle.map_steps = m;
+    Ok(())
 }
 
 /// Half the excursion of each state coordinate over `rows` (outputs per joint `q, q',

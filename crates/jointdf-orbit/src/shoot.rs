@@ -380,35 +380,8 @@ impl Map<'_> {
 /// `flow.dim()`): damped Newton with a central finite-difference Jacobian, then the
 /// monodromy matrix and its multipliers at the solution.
 pub fn shoot(flow: &dyn Flow, problem: &Problem, x_seed: &[f64], settings: &Settings) -> Orbit {
-    let n = flow.dim();
-    let (origin, basis) = match problem {
-        Problem::Return { section, .. } => {
-            // project the seed onto the plane
-            let nv = DVector::from_column_slice(&section.normal);
-            let x = DVector::from_column_slice(x_seed);
-            let g = section.g(x_seed);
-            let p = x - &nv * (g / nv.norm_squared());
-            (p.as_slice().to_vec(), tangent_basis(&section.normal))
-        }
-        _ => (Vec::new(), DMatrix::zeros(0, 0)),
-    };
-    let map = Map {
-        flow,
-        problem,
-        origin,
-        basis,
-    };
-    let mut u: Vec<f64> = match problem {
-        Problem::Period { .. } => x_seed.to_vec(),
-        Problem::Autonomous { period_guess, .. } => {
-            let mut u = x_seed.to_vec();
-            u.push(*period_guess);
-            u
-        }
-        Problem::Return { .. } => vec![0.0; n - 1],
-    };
-    let m = u.len();
-    let scale = |j: usize| settings.scale.get(j).copied().unwrap_or(1.0);
+    let map = Map::new(flow, problem, x_seed);
+    let mut u = initial_unknowns(problem, x_seed, flow.dim());
     let finish = |stop: Stop, u: &[f64], iterations: usize, residual: f64, period: f64| Orbit {
         stop,
         x0: map.state_of(u),
@@ -437,61 +410,14 @@ pub fn shoot(flow: &dyn Flow, problem: &Problem, x_seed: &[f64], settings: &Sett
             break Stop::MaxIterations;
         }
         iterations += 1;
-        // central-difference Jacobian of the residual
-        let mut jac = DMatrix::zeros(m, m);
-        let mut failed = None;
-        for j in 0..m {
-            let d = settings.fd_rel * (u[j].abs() + scale(j));
-            let mut up = u.clone();
-            up[j] += d;
-            let mut um = u.clone();
-            um[j] -= d;
-            match (map.residual(&up), map.residual(&um)) {
-                (Ok(Some((rp, _))), Ok(Some((rm, _)))) => {
-                    for i in 0..m {
-                        jac[(i, j)] = (rp[i] - rm[i]) / (2.0 * d);
-                    }
-                }
-                (Err(e), _) | (_, Err(e)) => {
-                    failed = Some(Stop::FlowFailed(e.0));
-                    break;
-                }
-                _ => {
-                    failed = Some(Stop::NoCrossing);
-                    break;
-                }
-            }
-        }
-        if let Some(s) = failed {
-            break s;
-        }
-        let Some(step) = jac.lu().solve(&DVector::from_column_slice(&r)) else {
+        let jac = match fd_jacobian(&map, &u, settings) {
+            Ok(jac) => jac,
+            Err(s) => break s,
+        };
+        let Some(step) = capped_newton_step(jac, &r, &u, settings) else {
             break Stop::Singular;
         };
-        let mut step: Vec<f64> = step.iter().map(|s| -s).collect();
-        if !step.iter().all(|s| s.is_finite()) {
-            break Stop::Singular;
-        }
-        // trust cap in scaled units
-        let longest = (0..m).fold(0.0f64, |a, j| a.max(step[j].abs() / scale(j)));
-        if longest > settings.max_step {
-            let f = settings.max_step / longest;
-            step.iter_mut().for_each(|s| *s *= f);
-        }
-        let mut lambda = 1.0;
-        let mut accepted = None;
-        for _ in 0..=settings.max_halvings {
-            let un: Vec<f64> = (0..m).map(|j| u[j] + lambda * step[j]).collect();
-            if let Ok(Some((rnew, tnew))) = map.residual(&un) {
-                let nn = max_norm(&rnew);
-                if nn.is_finite() && nn < rn {
-                    accepted = Some((un, rnew, tnew));
-                    break;
-                }
-            }
-            lambda *= 0.5;
-        }
-        match accepted {
+        match line_search(&map, &u, &step, rn, settings) {
             Some((un, rnew, tnew)) => {
                 u = un;
                 r = rnew;
@@ -521,6 +447,118 @@ pub fn shoot(flow: &dyn Flow, problem: &Problem, x_seed: &[f64], settings: &Sett
         Err(stop) => orbit.stop = stop,
     }
     orbit
+}
+
+impl<'a> Map<'a> {
+    /// The map of `problem`: for a return map, the section's plane through the seed
+    /// projected onto it, with a basis of its tangent space.
+    fn new(flow: &'a dyn Flow, problem: &'a Problem, x_seed: &[f64]) -> Self {
+        let (origin, basis) = match problem {
+            Problem::Return { section, .. } => {
+                // project the seed onto the plane
+                let nv = DVector::from_column_slice(&section.normal);
+                let x = DVector::from_column_slice(x_seed);
+                let g = section.g(x_seed);
+                let p = x - &nv * (g / nv.norm_squared());
+                (p.as_slice().to_vec(), tangent_basis(&section.normal))
+            }
+            _ => (Vec::new(), DMatrix::zeros(0, 0)),
+        };
+        Map {
+            flow,
+            problem,
+            origin,
+            basis,
+        }
+    }
+}
+
+/// Newton's unknowns at the seed: the state, with the period for an autonomous
+/// problem; the section coordinates (0 at the seed) for a return map.
+fn initial_unknowns(problem: &Problem, x_seed: &[f64], n: usize) -> Vec<f64> {
+    match problem {
+        Problem::Period { .. } => x_seed.to_vec(),
+        Problem::Autonomous { period_guess, .. } => {
+            let mut u = x_seed.to_vec();
+            u.push(*period_guess);
+            u
+        }
+        Problem::Return { .. } => vec![0.0; n - 1],
+    }
+}
+
+/// The scale of unknown `j` (1 when the settings give none).
+fn scale_of(settings: &Settings, j: usize) -> f64 {
+    settings.scale.get(j).copied().unwrap_or(1.0)
+}
+
+/// The central-difference Jacobian of the residual at `u`.
+fn fd_jacobian(map: &Map, u: &[f64], settings: &Settings) -> Result<DMatrix<f64>, Stop> {
+    let m = u.len();
+    let mut jac = DMatrix::zeros(m, m);
+    for j in 0..m {
+        let d = settings.fd_rel * (u[j].abs() + scale_of(settings, j));
+        let mut up = u.to_vec();
+        up[j] += d;
+        let mut um = u.to_vec();
+        um[j] -= d;
+        match (map.residual(&up), map.residual(&um)) {
+            (Ok(Some((rp, _))), Ok(Some((rm, _)))) => {
+                for i in 0..m {
+                    jac[(i, j)] = (rp[i] - rm[i]) / (2.0 * d);
+                }
+            }
+            (Err(e), _) | (_, Err(e)) => return Err(Stop::FlowFailed(e.0)),
+            _ => return Err(Stop::NoCrossing),
+        }
+    }
+    Ok(jac)
+}
+
+/// The Newton step `-J^-1 r`, shortened to `settings.max_step` in scaled units; `None`
+/// when `J` is singular or the step not finite.
+fn capped_newton_step(
+    jac: DMatrix<f64>,
+    r: &[f64],
+    u: &[f64],
+    settings: &Settings,
+) -> Option<Vec<f64>> {
+    let m = u.len();
+    let step = jac.lu().solve(&DVector::from_column_slice(r))?;
+    let mut step: Vec<f64> = step.iter().map(|s| -s).collect();
+    if !step.iter().all(|s| s.is_finite()) {
+        return None;
+    }
+    // trust cap in scaled units
+    let longest = (0..m).fold(0.0f64, |a, j| a.max(step[j].abs() / scale_of(settings, j)));
+    if longest > settings.max_step {
+        let f = settings.max_step / longest;
+        step.iter_mut().for_each(|s| *s *= f);
+    }
+    Some(step)
+}
+
+/// The first of `u + step`, `u + step / 2`, ... (up to `settings.max_halvings`
+/// halvings) whose residual is finite and below `rn`: the unknowns, residual, period.
+fn line_search(
+    map: &Map,
+    u: &[f64],
+    step: &[f64],
+    rn: f64,
+    settings: &Settings,
+) -> Option<(Vec<f64>, Vec<f64>, f64)> {
+    let mut lambda = 1.0;
+    for _ in 0..=settings.max_halvings {
+        let un: Vec<f64> = (0..u.len()).map(|j| u[j] + lambda * step[j]).collect();
+        if let Ok(Some((rnew, tnew))) = map.residual(&un) {
+            let nn = max_norm(&rnew);
+            if nn.is_finite() && nn < rn {
+                return Some((un, rnew, tnew));
+            }
+        }
+        lambda *= 0.5;
+    }
+    None
 }
 
 /// Monodromy at the solution: central differences of the period map (state part only)

@@ -4,7 +4,7 @@
 
 use jointdf::classify::Class;
 use jointdf_df::Prediction;
-use jointdf_df::rattle::{Rattle, RattleVerdict};
+use jointdf_orbit::rattle::{Rattle, RattleVerdict};
 
 use super::orbits::ExactOrbit;
 use super::predictions::RattlePrediction;

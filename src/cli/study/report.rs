@@ -777,7 +777,7 @@ pub fn rattle_section(cases: &[CaseResult]) -> String {
     );
     // What pins the mean of the saturated rattles in the co-simulation, and what the
     // free-link model leaves out on the coupled arm.
-    let neutral: Vec<(&CaseResult, &jointdf_df::rattle::Rattle)> = cases
+    let neutral: Vec<(&CaseResult, &jointdf_orbit::rattle::Rattle)> = cases
         .iter()
         .filter(|c| matches!(c.simulation.regime, Class::LimitCycle | Class::Drifting))
         .filter_map(|c| {
@@ -796,7 +796,7 @@ pub fn rattle_section(cases: &[CaseResult]) -> String {
          two neutral modes: the mean position and the common velocity of motor and link (a common \
          velocity makes the mean drift at a constant rate; nothing in the saturated loop restores \
          it, the 1 ms hold included). The drift is held by the band's edges (`band`, \
-         jointdf-df `rattle_band`): past `|mean| = m_e` the torque leaves saturation for part of \
+         jointdf-orbit `rattle::band`): past `|mean| = m_e` the torque leaves saturation for part of \
          the half period and the surface's position term turns the mean back. The co-simulated \
          mean error is predicted inside the band (its position in the band below, +-1 at the \
          edges); inside the band it is neutral: a cycle sits where its transient leaves it, at \

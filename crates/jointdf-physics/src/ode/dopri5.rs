@@ -47,6 +47,17 @@ pub struct Dopri5<const N: usize> {
     beta_pow: LastCall<f64>,
 }
 
+/// One accepted step: from `(t, x)` to `(t1, x1)`, of size `h`, `k1 = f(t, x)`.
+#[derive(Clone, Copy)]
+struct Step<const N: usize> {
+    t: f64,
+    x: [f64; N],
+    t1: f64,
+    x1: [f64; N],
+    h: f64,
+    k1: [f64; N],
+}
+
 impl<const N: usize> Dopri5<N> {
     /// A solver with the given tolerances and maximum step size; `h_min = 0` (only the
     /// floating-point floor), `max_steps = 100_000`, 3 event samples per step.
@@ -171,20 +182,9 @@ impl<const N: usize> Dopri5<N> {
         if *t >= t_end {
             return StopReason::Reached;
         }
-        let mut k1 = match self.fsal {
-            Some(k) => k,
-            None => {
-                let mut k = [0.0; N];
-                sys.rhs(*t, x, &mut k);
-                self.stats.rhs_evals += 1;
-                k
-            }
-        };
-        if !all_finite(&k1) {
-            self.fsal = None;
+        let Some(mut k1) = self.first_derivative(sys, *t, x) else {
             return StopReason::NonFinite;
-        }
-        self.fsal = Some(k1);
+        };
         let nev = sys.n_events().min(MAX_EVENTS);
         let mut g0 = [0.0; MAX_EVENTS];
         if nev > 0 {
@@ -218,20 +218,7 @@ impl<const N: usize> Dopri5<N> {
             k[0] = k1;
             let mut x1 = *x;
             self.stages(sys, *t, x, h, &mut k, &mut x1);
-            let mut err_sq = 0.0;
-            for i in 0..S::ACTIVE.min(N) {
-                let e = h
-                    * (E1 * k[0][i]
-                        + E3 * k[2][i]
-                        + E4 * k[3][i]
-                        + E5 * k[4][i]
-                        + E6 * k[5][i]
-                        + E7 * k[6][i]);
-                let sk = self.atol + self.rtol * x[i].abs().max(x1[i].abs());
-                let r = e / sk;
-                err_sq += r * r;
-            }
-            let err = (err_sq / norm_dim).sqrt();
+            let err = Self::error_norm::<S>(self.atol, self.rtol, h, x, &x1, &k, norm_dim);
             let h_floor = self.h_min.max(16.0 * f64::EPSILON * t.abs());
 
             if !err.is_finite() || !all_finite(&x1) || !all_finite(&k[6]) {
@@ -254,64 +241,157 @@ impl<const N: usize> Dopri5<N> {
                 continue;
             }
 
-            // Accepted.
-            self.stats.accepted += 1;
-            self.h_next = if clipped && h_prop >= self.h_max {
-                // min(max(h / fac, h_prop), h_max) is h_max whatever fac: the next step
-                // is the largest, without the two powers of the controller (a short
-                // communication step of a smooth system: every step of a rigid arm)
-                self.h_max
-            } else {
-                let fac =
-                    (err.powf(EXPO1) / self.beta_pow.get(self.err_old, |e| e.powf(BETA)) / SAFE)
-                        .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                let mut h_new = h / fac;
-                if last_rejected {
-                    h_new = h_new.min(h);
-                }
-                if clipped {
-                    // A step shortened to hit t_end says little about the natural step
-                    // size.
-                    h_new = h_new.max(h_prop);
-                }
-                h_new.min(self.h_max)
-            };
+            self.accept(err, h, h_prop, clipped, last_rejected);
             last_rejected = false;
-            self.err_old = err.max(1e-4);
-
             if nev > 0 {
-                let mut g1 = [0.0; MAX_EVENTS];
-                sys.events(t1, &x1, &mut g1);
-                if let Some((index, theta)) = self.locate(sys, nev, *t, x, &x1, h, &k, &g0, &g1) {
-                    self.stats.events += 1;
-                    let (t_ev, x_ev) = if theta >= 1.0 {
-                        (t1, x1)
-                    } else {
-                        let h_ev = theta * h;
-                        let mut x_ev = *x;
-                        let mut kk = [[0.0; N]; 7];
-                        kk[0] = k1;
-                        self.stages(sys, *t, x, h_ev, &mut kk, &mut x_ev);
-                        (*t + h_ev, x_ev)
-                    };
-                    if all_finite(&x_ev) {
-                        *t = t_ev;
-                        *x = x_ev;
-                    } else {
-                        // Cannot happen with a finite accepted step; keep the safe side.
-                        *t = t1;
-                        *x = x1;
-                    }
-                    self.fsal = None;
-                    return StopReason::Event { index, t: *t };
+                let step = Step {
+                    t: *t,
+                    x: *x,
+                    t1,
+                    x1,
+                    h,
+                    k1,
+                };
+                if let Some(stop) = self.event_in_step(sys, nev, &step, &k, &mut g0, t, x) {
+                    return stop;
                 }
-                g0 = g1;
             }
             *t = t1;
             *x = x1;
             k1 = k[6];
             self.fsal = Some(k1);
         }
+    }
+
+    /// `f(t, x)`: the derivative kept from the last step (FSAL) or a new evaluation;
+    /// `None` (and nothing kept) when it is not finite.
+    fn first_derivative<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &[f64; N],
+    ) -> Option<[f64; N]> {
+        let k1 = match self.fsal {
+            Some(k) => k,
+            None => {
+                let mut k = [0.0; N];
+                sys.rhs(t, x, &mut k);
+                self.stats.rhs_evals += 1;
+                k
+            }
+        };
+        if !all_finite(&k1) {
+            self.fsal = None;
+            return None;
+        }
+        self.fsal = Some(k1);
+        Some(k1)
+    }
+
+    /// The scaled RMS norm of the embedded error estimate of a step of size `h` from `x`
+    /// to `x1` (Hairer's DOPRI5), over the first `S::ACTIVE` components.
+    #[inline]
+    fn error_norm<S: OdeSystem<N>>(
+        atol: f64,
+        rtol: f64,
+        h: f64,
+        x: &[f64; N],
+        x1: &[f64; N],
+        k: &[[f64; N]; 7],
+        norm_dim: f64,
+    ) -> f64 {
+        let mut err_sq = 0.0;
+        for i in 0..S::ACTIVE.min(N) {
+            let e = h
+                * (E1 * k[0][i]
+                    + E3 * k[2][i]
+                    + E4 * k[3][i]
+                    + E5 * k[4][i]
+                    + E6 * k[5][i]
+                    + E7 * k[6][i]);
+            let sk = atol + rtol * x[i].abs().max(x1[i].abs());
+            let r = e / sk;
+            err_sq += r * r;
+        }
+        (err_sq / norm_dim).sqrt()
+    }
+
+    /// An accepted step of error `err`: the next step size (the PI controller) and the
+    /// error kept for it.
+    #[inline]
+    fn accept(&mut self, err: f64, h: f64, h_prop: f64, clipped: bool, last_rejected: bool) {
+        self.stats.accepted += 1;
+        self.h_next = if clipped && h_prop >= self.h_max {
+            // min(max(h / fac, h_prop), h_max) is h_max whatever fac: the next step
+            // is the largest, without the two powers of the controller (a short
+            // communication step of a smooth system: every step of a rigid arm)
+            self.h_max
+        } else {
+            let fac = (err.powf(EXPO1) / self.beta_pow.get(self.err_old, |e| e.powf(BETA)) / SAFE)
+                .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            let mut h_new = h / fac;
+            if last_rejected {
+                h_new = h_new.min(h);
+            }
+            if clipped {
+                // A step shortened to hit t_end says little about the natural step
+                // size.
+                h_new = h_new.max(h_prop);
+            }
+            h_new.min(self.h_max)
+        };
+        self.err_old = err.max(1e-4);
+    }
+
+    /// The first event inside the accepted `step` (indicators `g0` at its start, updated
+    /// to its end when there is none): `(t, x)` moved to the event point and the stop
+    /// reason; `None` when no indicator changed sign.
+    #[allow(clippy::too_many_arguments)]
+    fn event_in_step<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        nev: usize,
+        step: &Step<N>,
+        k: &[[f64; N]; 7],
+        g0: &mut [f64; MAX_EVENTS],
+        t: &mut f64,
+        x: &mut [f64; N],
+    ) -> Option<StopReason> {
+        let Step {
+            t: t0,
+            x: ref x0,
+            t1,
+            x1,
+            h,
+            k1,
+        } = *step;
+        let mut g1 = [0.0; MAX_EVENTS];
+        sys.events(t1, &x1, &mut g1);
+        let Some((index, theta)) = self.locate(sys, nev, t0, x0, &x1, h, k, g0, &g1) else {
+            *g0 = g1;
+            return None;
+        };
+        self.stats.events += 1;
+        let (t_ev, x_ev) = if theta >= 1.0 {
+            (t1, x1)
+        } else {
+            let h_ev = theta * h;
+            let mut x_ev = *x0;
+            let mut kk = [[0.0; N]; 7];
+            kk[0] = k1;
+            self.stages(sys, t0, x0, h_ev, &mut kk, &mut x_ev);
+            (t0 + h_ev, x_ev)
+        };
+        if all_finite(&x_ev) {
+            *t = t_ev;
+            *x = x_ev;
+        } else {
+            // Cannot happen with a finite accepted step; keep the safe side.
+            *t = t1;
+            *x = x1;
+        }
+        self.fsal = None;
+        Some(StopReason::Event { index, t: *t })
     }
 
     /// The six new stages of one step of size `h` from `(t, x)` with `k[0] = f(t, x)`;

@@ -65,7 +65,7 @@
 
 use super::arm::Robot;
 use super::dynamics::{Sys, dynamics};
-use super::model::{Consts, ID, IDQ, IQ, IW, rows};
+use super::model::{Consts, ID, IDQ, IQ, IW, JointConsts, rows};
 use super::modes::JointMode;
 use super::outputs::{Outputs, outputs_of};
 use super::params::JointModel;
@@ -474,12 +474,40 @@ fn acceleration_partials(
             a[2 * i] += c.j[i].jm;
         }
     }
+    let s2 = if c.a2 != 0.0 { q[1].sin() } else { 0.0 };
+    let db = rhs_partials(c, modes, q, dq);
+    // d A / d q2 = [-2 a2 s2, -a2 s2, 0].
+    let da = [-2.0 * c.a2 * s2, -c.a2 * s2];
+    let stuck = [modes[0] == JointMode::Stuck, modes[1] == JointMode::Stuck];
+    let mut out = [[0.0; 10]; 4];
+    for col in 0..10 {
+        let mut r = db[col];
+        if col == IQ + 1 {
+            r[0] -= da[0] * d.ddq[0] + da[1] * d.ddq[1];
+            r[1] -= da[1] * d.ddq[0];
+        }
+        let dd = match stuck {
+            [false, false] => solve2(&rows(&a), r),
+            [true, false] => [0.0, r[1] / a[2]],
+            [false, true] => [r[0] / a[0], 0.0],
+            [true, true] => [0.0, 0.0],
+        };
+        out[0][col] = dd[0];
+        out[1][col] = dd[1];
+        for i in 0..2 {
+            out[2 + i][col] = motor_partial(&c.j[i], modes[i], i, col, dd[i]);
+        }
+    }
+    out
+}
+
+/// `d b / d column` of `A q'' = b`, `b = -bias + u` (columns `x[0..8]`, `tau[0..2]`).
+fn rhs_partials(c: &Consts, modes: &[JointMode; 2], q: [f64; 2], dq: [f64; 2]) -> [[f64; 2]; 10] {
     let (s2, c2) = if c.a2 != 0.0 {
         q[1].sin_cos()
     } else {
         (0.0, 0.0)
     };
-    // d b / d column, as b = -bias + u.
     let mut db = [[0.0; 2]; 10];
     db[IQ + 1][0] = c.a2 * c2 * (dq[1] * dq[1] + 2.0 * dq[0] * dq[1]);
     db[IQ + 1][1] = -c.a2 * c2 * dq[0] * dq[0];
@@ -507,50 +535,33 @@ fn acceleration_partials(
             JointMode::Flexible => db[ID + i][i] += jc.km,
         }
     }
-    // d A / d q2 = [-2 a2 s2, -a2 s2, 0].
-    let da = [-2.0 * c.a2 * s2, -c.a2 * s2];
-    let stuck = [modes[0] == JointMode::Stuck, modes[1] == JointMode::Stuck];
-    let mut out = [[0.0; 10]; 4];
-    for col in 0..10 {
-        let mut r = db[col];
-        if col == IQ + 1 {
-            r[0] -= da[0] * d.ddq[0] + da[1] * d.ddq[1];
-            r[1] -= da[1] * d.ddq[0];
+    db
+}
+
+/// `d qm_i'' / d column` of joint `i` in `mode`: its own motor equation when the motor
+/// moves apart from the link (free play, flexible), else the link's `dd_i`.
+fn motor_partial(jc: &JointConsts, mode: JointMode, i: usize, col: usize, dd_i: f64) -> f64 {
+    match mode {
+        JointMode::Free => {
+            if col == 8 + i {
+                1.0 / jc.jm
+            } else {
+                0.0
+            }
         }
-        let dd = match stuck {
-            [false, false] => solve2(&rows(&a), r),
-            [true, false] => [0.0, r[1] / a[2]],
-            [false, true] => [r[0] / a[0], 0.0],
-            [true, true] => [0.0, 0.0],
-        };
-        out[0][col] = dd[0];
-        out[1][col] = dd[1];
-        for i in 0..2 {
-            let jc = &c.j[i];
-            out[2 + i][col] = match modes[i] {
-                JointMode::Free => {
-                    if col == 8 + i {
-                        1.0 / jc.jm
-                    } else {
-                        0.0
-                    }
-                }
-                JointMode::Flexible => {
-                    if col == 8 + i {
-                        1.0 / jc.jm
-                    } else if col == IW + i {
-                        -jc.bm / jc.jm
-                    } else if col == ID + i {
-                        -jc.km / jc.jm
-                    } else {
-                        0.0
-                    }
-                }
-                _ => dd[i],
-            };
+        JointMode::Flexible => {
+            if col == 8 + i {
+                1.0 / jc.jm
+            } else if col == IW + i {
+                -jc.bm / jc.jm
+            } else if col == ID + i {
+                -jc.km / jc.jm
+            } else {
+                0.0
+            }
         }
+        _ => dd_i,
     }
-    out
 }
 
 #[cfg(test)]

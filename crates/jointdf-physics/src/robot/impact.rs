@@ -113,26 +113,64 @@ impl Hybrid {
                 self.x[ID + k] = side[k] * c.j[k].half_h;
             }
         }
-        // 1. Impact.
-        let closing = |x: &[f64; 8], k: usize| side[k] * (x[IW + k] - x[IDQ + k]);
-        let u = [0, 1].map(|k| if act[k] { closing(&self.x, k) } else { 0.0 });
-        if (0..2).any(|k| act[k] && u[k] > 0.0) {
-            let w = delassus(c, self.x[IQ + 1], side);
-            let b = [0, 1].map(|k| c.j[k].eps * u[k].max(0.0));
-            let pi = lcp2(&w, [-(u[0] + b[0]), -(u[1] + b[1])], act);
-            self.apply_impulses(c, side, pi);
+        self.impact(c, side, act, t);
+        let closed = self.closed_contacts(c, tau, side, act);
+        self.close(c, side, act, closed, t);
+        // A rebound returns after 2 v / a: the next step must not jump over it.
+        if (0..2).any(|k| act[k] && !closed[k]) {
+            let dy = dynamics(c, &self.modes, &self.x, tau);
             for k in 0..2 {
-                if act[k] && pi[k] > 0.0 {
-                    // Newton's law exactly (momentum holds to rounding).
-                    self.x[IW + k] = self.x[IDQ + k] - side[k] * b[k];
-                }
-                if act[k] && u[k] >= IMPACT_SPEED {
-                    self.impacts[k] = self.impacts[k].saturating_add(1);
-                    self.record(t, k, JointEventKind::Impact);
+                if act[k] && !closed[k] {
+                    let rebound = -closing(&self.x, side, k);
+                    let a = side[k] * (dy.ddqm[k] - dy.ddq[k]);
+                    if rebound > 0.0 && a > 0.0 {
+                        self.set_cap(rebound / a);
+                    }
                 }
             }
         }
-        // 2. Closed contacts. Active sides that are not candidates are open.
+        self.x != x_before || self.modes != modes_before
+    }
+
+    /// 1. The impact: approaching sides get the impulse of Newton's restitution law (the
+    ///    LCP on the Delassus matrix); an impact of at least `IMPACT_SPEED` is counted.
+    fn impact(&mut self, c: &Consts, side: [f64; 2], act: [bool; 2], t: f64) {
+        let u = [0, 1].map(|k| {
+            if act[k] {
+                closing(&self.x, side, k)
+            } else {
+                0.0
+            }
+        });
+        if !(0..2).any(|k| act[k] && u[k] > 0.0) {
+            return;
+        }
+        let w = delassus(c, self.x[IQ + 1], side);
+        let b = [0, 1].map(|k| c.j[k].eps * u[k].max(0.0));
+        let pi = lcp2(&w, [-(u[0] + b[0]), -(u[1] + b[1])], act);
+        self.apply_impulses(c, side, pi);
+        for k in 0..2 {
+            if act[k] && pi[k] > 0.0 {
+                // Newton's law exactly (momentum holds to rounding).
+                self.x[IW + k] = self.x[IDQ + k] - side[k] * b[k];
+            }
+            if act[k] && u[k] >= IMPACT_SPEED {
+                self.impacts[k] = self.impacts[k].saturating_add(1);
+                self.record(t, k, JointEventKind::Impact);
+            }
+        }
+    }
+
+    /// 2. The closed contacts: the complementarity problem on accelerations over the
+    ///    active sides, a side whose rebound does not return within
+    ///    [`ACCUMULATION_TIME`] removed until the set holds.
+    fn closed_contacts(
+        &self,
+        c: &Consts,
+        tau: [f64; 2],
+        side: [f64; 2],
+        act: [bool; 2],
+    ) -> [bool; 2] {
         let mut base = self.modes;
         for k in 0..2 {
             if act[k] {
@@ -140,14 +178,14 @@ impl Hybrid {
             }
         }
         let mut cand = act;
-        let closed = loop {
+        loop {
             let set = contact_set(c, &self.x, tau, base, cand, side);
             let mut removed = false;
             for k in 0..2 {
                 if !set[k] {
                     continue;
                 }
-                let rebound = -closing(&self.x, k);
+                let rebound = -closing(&self.x, side, k);
                 if rebound > 0.0 {
                     let mut m = base;
                     for l in 0..2 {
@@ -168,13 +206,23 @@ impl Hybrid {
                 }
             }
             if !removed {
-                break set;
+                return set;
             }
-        };
-        // 3. End of the accumulated sequence: no relative velocity at closed contacts.
-        if (0..2).any(|k| closed[k] && closing(&self.x, k) != 0.0) {
+        }
+    }
+
+    /// 3. The end of the accumulated sequence (no relative velocity at the closed
+    ///    contacts) and the modes of the active sides.
+    fn close(&mut self, c: &Consts, side: [f64; 2], act: [bool; 2], closed: [bool; 2], t: f64) {
+        if (0..2).any(|k| closed[k] && closing(&self.x, side, k) != 0.0) {
             let w = delassus(c, self.x[IQ + 1], side);
-            let u = [0, 1].map(|k| if closed[k] { closing(&self.x, k) } else { 0.0 });
+            let u = [0, 1].map(|k| {
+                if closed[k] {
+                    closing(&self.x, side, k)
+                } else {
+                    0.0
+                }
+            });
             let pi = solve_bilateral(&w, u, closed);
             self.apply_impulses(c, side, pi);
         }
@@ -193,20 +241,6 @@ impl Hybrid {
                 self.record(t, k, JointEventKind::ContactEnd);
             }
         }
-        // A rebound returns after 2 v / a: the next step must not jump over it.
-        if (0..2).any(|k| act[k] && !closed[k]) {
-            let dy = dynamics(c, &self.modes, &self.x, tau);
-            for k in 0..2 {
-                if act[k] && !closed[k] {
-                    let rebound = -closing(&self.x, k);
-                    let a = side[k] * (dy.ddqm[k] - dy.ddq[k]);
-                    if rebound > 0.0 && a > 0.0 {
-                        self.set_cap(rebound / a);
-                    }
-                }
-            }
-        }
-        self.x != x_before || self.modes != modes_before
     }
 
     /// Applies impulses `pi[k]` (along `side[k]`) at the backlash joints: the link gets
@@ -344,6 +378,13 @@ fn solve_bilateral(w: &[[f64; 2]; 2], u: [f64; 2], closed: [bool; 2]) -> [f64; 2
         [false, true] => [0.0, u[1] / w[1][1]],
         [true, true] => solve2(w, u),
     }
+}
+
+/// The closing speed of joint `k` towards its wall `side[k]` (motor minus link velocity
+/// along the side).
+#[inline]
+fn closing(x: &[f64; 8], side: [f64; 2], k: usize) -> f64 {
+    side[k] * (x[IW + k] - x[IDQ + k])
 }
 
 #[cfg(test)]

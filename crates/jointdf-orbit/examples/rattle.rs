@@ -1,10 +1,12 @@
 //! The periodic-impact (rattle) orbits of the study's backlash cases under the VSCs,
 //! next to the co-simulated cycles of `jointdf study` (results.json).
-//! `cargo run --release -p jointdf-df --example rattle`.
+//! `cargo run --release -p jointdf-orbit --example rattle`.
 
 use jointdf_df::ControllerDf;
 use jointdf_df::CoupledPlant;
-use jointdf_df::rattle::{RattleArm, RattleJoint, coupled_rattle, rattles_in_play, rattles_seen};
+use jointdf_orbit::rattle::{
+    RattleArm, RattleJoint, coupled_rattle, rattles_in_play, rattles_seen,
+};
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::{JointModel, RobotParams};
 
@@ -56,7 +58,7 @@ fn main() {
                 } else {
                     Vec::new()
                 };
-                let show = |found: &[jointdf_df::rattle::Rattle]| -> String {
+                let show = |found: &[jointdf_orbit::rattle::Rattle]| -> String {
                     let text: Vec<String> = found
                         .iter()
                         .map(|r| {

@@ -1,9 +1,9 @@
 //! The asymmetric (full-period, mean free) rattle orbits of the study's pinned SOM-VSC
 //! backlash cases, seeded from the symmetric orbit shifted by a range of mean offsets.
-//! `cargo run --release -p jointdf-df --example rattle_asym`.
+//! `cargo run --release -p jointdf-orbit --example rattle_asym`.
 
-use jointdf_df::rattle::{RattleArm, RattleJoint, coupled_rattle, rattles_in_play};
-use jointdf_df::rattle_asym::{AsymRattle, asym_rattle, coupled_asym_rattle, full_map};
+use jointdf_orbit::rattle::asym::{AsymRattle, asym_rattle, coupled_asym_rattle, full_map};
+use jointdf_orbit::rattle::{RattleArm, RattleJoint, coupled_rattle, rattles_in_play};
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::{JointModel, RobotParams};
 

@@ -6,7 +6,7 @@
 //!
 //! Between impacts the link is free: `q(t) = q0 + v t` (no friction, no gravity; on the
 //! coupled arm its inertia is the one it sees through the coupling,
-//! [`crate::CoupledPlant::link_inertia_seen`]). The VSC's surface is then linear in
+//! `jointdf_df::CoupledPlant::link_inertia_seen`). The VSC's surface is then linear in
 //! time, `sigma = -(v + c q)` (FOM) or `-(2 xi w_n v + w_n^2 q)` (SOM, `e'' = 0` in free
 //! flight; the impulsive acceleration at an impact is an instant the controller does not
 //! see), so the torque `sat(K sigma)` is piecewise linear in time and the motor's motion
@@ -26,9 +26,16 @@
 //! torque does); two unknowns then, `v_m = v` (`plastic_rattles`). Not represented:
 //! orbits with a contact phase (the sides moving together for a while), with several
 //! impacts per half period. The asymmetric ones (the
-//! mean free): [`crate::rattle_asym`].
+//! mean free): [`asym`].
 
-use crate::rattle_band::RattleBand;
+pub mod asym;
+pub mod band;
+mod coupled;
+#[cfg(test)]
+mod tests;
+
+use band::RattleBand;
+pub use coupled::{RattleArm, coupled_rattle, coupled_rattles};
 use jointdf_physics::controllers::{SurfaceOrder, VscParams};
 use jointdf_physics::robot::RobotParams;
 use nalgebra::{DMatrix, DVector};
@@ -48,8 +55,8 @@ impl RattleJoint {
     /// inertia, its decoupled link inertia and its play.
     pub fn from_robot(p: &RobotParams, joint: usize, eps: f64) -> Self {
         RattleJoint {
-            jm: crate::plant::motor_inertia(p, joint),
-            jl: crate::plant::link_inertia(p, joint),
+            jm: jointdf_df::plant::motor_inertia(p, joint),
+            jl: jointdf_df::plant::link_inertia(p, joint),
             h: p.joints[joint].h,
             eps,
         }
@@ -70,7 +77,7 @@ pub enum RattleVerdict {
     /// held (no band, or the band's probes left it: [`Rattle::band`]).
     StableButNeutralDrift,
     /// As [`RattleVerdict::StableButNeutralDrift`], and the family is a bounded band
-    /// that holds the cycle ([`crate::rattle_band`]): beyond the band's edges the torque
+    /// that holds the cycle ([`band`]): beyond the band's edges the torque
     /// leaves saturation and turns the mean back, so from starts beyond an edge or with a
     /// common velocity the cycle keeps its amplitude and frequency and its mean stays in
     /// the band. A stable prediction of the cycle (its amplitude and frequency), whose
@@ -163,7 +170,7 @@ pub struct Rattle {
     /// On the coupled arm ([`coupled_rattle`]): the other joint's `(q_o, w_o)` then.
     pub other_state: Option<[f64; 2]>,
     /// When `drift_neutral`: the band of mean offsets and whether it holds the cycle
-    /// ([`crate::rattle_band`]).
+    /// ([`band`]).
     pub band: Option<RattleBand>,
 }
 
@@ -441,7 +448,7 @@ pub fn rattles(joint: &RattleJoint, vsc: &VscParams, a: (f64, f64), w: (f64, f64
     }
     let t_max = 2.0 * std::f64::consts::PI / w.0;
     let f = |x: [f64; 3]| residual(joint, vsc, x, t_max);
-    let grid = |lo: f64, hi: f64, n: usize| crate::map::logspace(lo, hi, n);
+    let grid = |lo: f64, hi: f64, n: usize| jointdf_df::map::logspace(lo, hi, n);
     let mut seeds: Vec<(f64, [f64; 3])> = Vec::new();
     for &peak in &grid(a.0, a.1, 14) {
         for &om in &grid(w.0, w.1, 18) {
@@ -473,7 +480,7 @@ pub fn rattles(joint: &RattleJoint, vsc: &VscParams, a: (f64, f64), w: (f64, f64
         {
             let band = r
                 .drift_neutral
-                .then(|| crate::rattle_band::free_band(joint, vsc, r.state, r.frequency))
+                .then(|| band::free_band(joint, vsc, r.state, r.frequency))
                 .flatten();
             out.push(r.with_band(band));
         }
@@ -498,7 +505,7 @@ fn plastic_rattles(
         let y = half_map(joint, vsc, [x[0], x[1], x[1]], t_max)?;
         Some([y[0] + x[0], y[1] + x[1]])
     };
-    let grid = |lo: f64, hi: f64, n: usize| crate::map::logspace(lo, hi, n);
+    let grid = |lo: f64, hi: f64, n: usize| jointdf_df::map::logspace(lo, hi, n);
     let mut out: Vec<Rattle> = Vec::new();
     let mut seeds: Vec<(f64, [f64; 2])> = Vec::new();
     for &peak in &grid(a.0, a.1, 14) {
@@ -574,7 +581,7 @@ fn plastic_rattles(
             continue;
         };
         let band = drift_neutral
-            .then(|| crate::rattle_band::free_band(joint, vsc, state, frequency))
+            .then(|| band::free_band(joint, vsc, state, frequency))
             .flatten();
         out.push(r.with_band(band));
     }
@@ -698,334 +705,6 @@ pub fn rattles_seen(
     (j.jl, rattles_in_play(&j, vsc))
 }
 
-/// The joint under test on the coupled arm (linearized at rest at the references 0, the
-/// velocity terms dropped): its link coupled to the other joint, rigid, under a FOM-VSC
-/// (the study's other loop). Between impacts the links obey
-/// `M [q_t'', q_o''] = [0, tau_o]`, `M = [[m_tt, m_to], [m_to, m_oo]]` (`m_oo` with the
-/// other joint's motor), so the link accelerates as the other loop answers the impacts'
-/// reaction; an impact's impulse acts on the motor and on the link coordinate (docs/model.md
-/// sec. 2), so on both links through `M^-1`.
-#[derive(Clone, Debug)]
-pub struct RattleArm {
-    pub jm: f64,
-    pub h: f64,
-    pub eps: f64,
-    pub m_tt: f64,
-    pub m_to: f64,
-    pub m_oo: f64,
-    /// The other joint's controller (first order).
-    pub other: VscParams,
-}
-
-impl RattleArm {
-    /// The arm `p` at rest at `q = 0` (docs/model.md sec. 1, `C2 = 1`), joint `joint` (0 or 1)
-    /// under test, the other joint rigid (its motor and gear on its diagonal) under
-    /// `other`.
-    pub fn from_robot(p: &RobotParams, joint: usize, eps: f64, other: VscParams) -> Self {
-        let coupled = RobotParams {
-            decoupled: false,
-            ..p.clone()
-        };
-        let (l, _) = crate::coupled::link_matrices(&coupled, [0.0; 2]);
-        let o = 1 - joint;
-        RattleArm {
-            jm: crate::plant::motor_inertia(p, joint),
-            h: p.joints[joint].h,
-            eps,
-            m_tt: l[joint][joint],
-            m_to: l[0][1],
-            m_oo: l[o][o] + crate::plant::motor_inertia(p, o),
-            other,
-        }
-    }
-
-    /// The link inertia an impact sees, `1 / (M^-1)_tt`.
-    pub fn impact_inertia(&self) -> f64 {
-        1.0 / self.minv().0
-    }
-
-    /// `M^-1`'s `(tt, to, oo)` entries.
-    pub(crate) fn minv(&self) -> (f64, f64, f64) {
-        let det = self.m_tt * self.m_oo - self.m_to * self.m_to;
-        (self.m_oo / det, -self.m_to / det, self.m_tt / det)
-    }
-
-    /// `d/dt [q_t, v_t, q_m, v_m, q_o, w_o]` and the torque of the joint under test.
-    pub(crate) fn rhs(&self, c: &VscParams, s: [f64; 6]) -> ([f64; 6], f64) {
-        let [_, vt, _, vm, qo, wo] = s;
-        let (_, i_to, i_oo) = self.minv();
-        let o = &self.other;
-        let tau_o = (o.k * -(wo + o.c * qo)).clamp(-o.tau_max, o.tau_max);
-        let at = i_to * tau_o;
-        let tau = self.torque_demand(c, s).clamp(-c.tau_max, c.tau_max);
-        ([vt, at, vm, tau / self.jm, wo, i_oo * tau_o], tau)
-    }
-
-    /// The joint's unsaturated torque demand `K sigma` at `s` (as [`Self::rhs`]).
-    pub(crate) fn torque_demand(&self, c: &VscParams, s: [f64; 6]) -> f64 {
-        let [qt, vt, _, _, qo, wo] = s;
-        let (_, i_to, _) = self.minv();
-        let o = &self.other;
-        let tau_o = (o.k * -(wo + o.c * qo)).clamp(-o.tau_max, o.tau_max);
-        let at = i_to * tau_o;
-        let sigma = match c.order {
-            SurfaceOrder::First => -(vt + c.c * qt),
-            SurfaceOrder::Second => {
-                -(at + 2.0 * c.xi * c.omega_n * vt + c.omega_n * c.omega_n * qt)
-            }
-        };
-        c.k * sigma
-    }
-
-    pub(crate) fn rk4(&self, c: &VscParams, s: [f64; 6], dt: f64) -> [f64; 6] {
-        let add = |a: [f64; 6], k: [f64; 6], f: f64| [0, 1, 2, 3, 4, 5].map(|i| a[i] + f * k[i]);
-        let k1 = self.rhs(c, s).0;
-        let k2 = self.rhs(c, add(s, k1, 0.5 * dt)).0;
-        let k3 = self.rhs(c, add(s, k2, 0.5 * dt)).0;
-        let k4 = self.rhs(c, add(s, k3, dt)).0;
-        [0, 1, 2, 3, 4, 5].map(|i| s[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
-    }
-
-    /// The half map from just after an impact on the `+h/2` wall, `x = (q_t, v_t, v_m,
-    /// q_o, w_o)`, to just after the next, on the `-h/2` wall, by RK4 steps of `dt`
-    /// (the crossing step shortened to the crossing): the state, the flight time, and
-    /// whether the torque stayed saturated with one sign.
-    pub(crate) fn half_map(
-        &self,
-        c: &VscParams,
-        x: [f64; 5],
-        dt: f64,
-        t_max: f64,
-    ) -> Option<([f64; 5], f64, bool)> {
-        let [qt, vt, vm, qo, wo] = x;
-        if vm - vt >= 0.0 {
-            return None;
-        }
-        let mut st = [qt, vt, qt + 0.5 * self.h, vm, qo, wo];
-        let tau0 = self.rhs(c, st).1;
-        let mut sat = tau0.abs() >= c.tau_max;
-        let gap = |s: &[f64; 6]| s[2] - s[0];
-        let mut t = 0.0;
-        while t < t_max {
-            let next = self.rk4(c, st, dt);
-            if gap(&next) >= 0.5 * self.h {
-                return None;
-            }
-            if gap(&next) <= -0.5 * self.h {
-                let (mut lo, mut hi) = (0.0, dt);
-                for _ in 0..60 {
-                    let m = 0.5 * (lo + hi);
-                    if gap(&self.rk4(c, st, m)) <= -0.5 * self.h {
-                        hi = m;
-                    } else {
-                        lo = m;
-                    }
-                }
-                let [qt, vt, _, vm, qo, wo] = self.rk4(c, st, hi);
-                let (i_tt, i_to, _) = self.minv();
-                let u = vm - vt;
-                let p = (1.0 + self.eps) * u / (1.0 / self.jm + i_tt);
-                return Some((
-                    [qt, vt + i_tt * p, vm - p / self.jm, qo, wo + i_to * p],
-                    t + hi,
-                    sat,
-                ));
-            }
-            st = next;
-            t += dt;
-            let tau = self.rhs(c, st).1;
-            sat &= tau.abs() >= c.tau_max && tau.signum() == tau0.signum();
-        }
-        None
-    }
-}
-
-/// The symmetric one-impact-per-half-period orbit of the joint under test on the
-/// coupled arm ([`RattleArm`]), by Newton on `P(x) = -x` in the five unknowns, seeded
-/// from `seed` (the free link's orbit: its `(q0, v, v_m)`, the other joint at rest).
-/// The flow by RK4 at `dt`; the multipliers as for the free link (two difference steps;
-/// with a torque saturated throughout, the mean position and the common velocity of the
-/// joint's motor and link are still neutral, the other joint's loop sees neither, and
-/// the stability is that of the quotient map, the largest of its three multipliers).
-/// `Rattle::multipliers` holds the three of largest modulus; `state` the joint's
-/// `(q0, v, v_m)`, `other_state` the other joint's `(q_o, w_o)`.
-pub fn coupled_rattle(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) -> Option<Rattle> {
-    coupled_rattles(arm, vsc, std::slice::from_ref(seed), dt)
-        .into_iter()
-        .next()
-}
-
-/// The distinct coupled-arm orbits ([`coupled_rattle`]) Newton reaches from `seeds` (free
-/// link orbits; a seed whose frequency is within 2 % of an earlier one's is skipped),
-/// with their bands.
-pub fn coupled_rattles(arm: &RattleArm, vsc: &VscParams, seeds: &[Rattle], dt: f64) -> Vec<Rattle> {
-    let mut tried: Vec<f64> = Vec::new();
-    let mut out: Vec<Rattle> = Vec::new();
-    for seed in seeds {
-        if tried
-            .iter()
-            .any(|w| (seed.frequency / w - 1.0).abs() < 0.02)
-        {
-            continue;
-        }
-        tried.push(seed.frequency);
-        let Some(r) = coupled_orbit(arm, vsc, seed, dt) else {
-            continue;
-        };
-        if !out.iter().any(|o| {
-            (o.frequency / r.frequency - 1.0).abs() < 1e-4 && (o.peak / r.peak - 1.0).abs() < 1e-4
-        }) {
-            out.push(r);
-        }
-    }
-    out.into_iter()
-        .map(|r| {
-            let band = match (r.drift_neutral, r.other_state) {
-                (true, Some([qo, wo])) => {
-                    let [q, v, vm] = r.state;
-                    crate::rattle_band::coupled_band(arm, vsc, [q, v, vm, qo, wo], r.frequency, dt)
-                }
-                _ => None,
-            };
-            r.with_band(band)
-        })
-        .collect()
-}
-
-/// [`coupled_rattle`]'s orbit from `seed`, without its band.
-fn coupled_orbit(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) -> Option<Rattle> {
-    let t_max = 3.0 * std::f64::consts::PI / seed.frequency;
-    let f = |x: [f64; 5]| -> Option<[f64; 5]> {
-        arm.half_map(vsc, x, dt, t_max)
-            .map(|(y, _, _)| [0, 1, 2, 3, 4].map(|i| y[i] + x[i]))
-    };
-    let [q0, v0, vm0] = seed.state;
-    let mut x = [q0, v0, vm0, 0.0, 0.0];
-    let scale = [
-        q0.abs(),
-        v0.abs(),
-        v0.abs().max(vm0.abs()),
-        q0.abs(),
-        v0.abs(),
-    ];
-    let norm = |r: &[f64; 5]| {
-        (0..5)
-            .map(|i| (r[i] / scale[i]).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    };
-    let jac = |x: [f64; 5], rel: f64| jacobian(&f, x, scale, rel);
-    for _ in 0..40 {
-        let r = f(x)?;
-        let size = norm(&r);
-        if size < 1e-10 {
-            break;
-        }
-        let dx = solve_n(jac(x, 1e-6)?, r)?;
-        x = damped(&f, &norm, x, dx, size, 1e-6)?;
-    }
-    if norm(&f(x)?) >= 1e-8 {
-        return None;
-    }
-    let (_, t_half, drift_neutral) = arm.half_map(vsc, x, dt, t_max)?;
-    // -P's Jacobian: I - D(residual).
-    let minus_p = |rel: f64| -> Option<[[f64; 5]; 5]> {
-        let mut m = jac(x, rel)?.map(|r| r.map(|v| -v));
-        for (i, row) in m.iter_mut().enumerate() {
-            row[i] += 1.0;
-        }
-        Some(m)
-    };
-    let (mf, mc) = (minus_p(1e-6)?, minus_p(1e-5)?);
-    let (mults, err, rho, defect) = if drift_neutral {
-        // The quotient by {e_q, w = (0, 1, 1, 0, 0)}: in the basis (e_q, w, e_v, e_qo,
-        // e_wo) the coordinates of y are (y0, y2, y1 - y2, y3, y4).
-        let quotient = |m: &[[f64; 5]; 5]| {
-            let mut q = [[0.0; 3]; 3];
-            for (jc, col) in [1usize, 3, 4].iter().enumerate() {
-                let y: [f64; 5] = [0, 1, 2, 3, 4].map(|r| m[r][*col]);
-                q[0][jc] = y[1] - y[2];
-                q[1][jc] = y[3];
-                q[2][jc] = y[4];
-            }
-            q
-        };
-        let (ef, ec) = (eigenvalues_n(quotient(&mf)), eigenvalues_n(quotient(&mc)));
-        let err = ef
-            .iter()
-            .zip(&ec)
-            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
-            .fold(0.0, f64::max);
-        let col =
-            |v: [f64; 5]| [0, 1, 2, 3, 4].map(|r| (0..5).map(|k| mf[r][k] * v[k]).sum::<f64>());
-        let me = col([1.0, 0.0, 0.0, 0.0, 0.0]);
-        let mw = col([0.0, 1.0, 1.0, 0.0, 0.0]);
-        let want_e = [-1.0, 0.0, 0.0, 0.0, 0.0];
-        let want_w = [-t_half, -1.0, -1.0, 0.0, 0.0];
-        let defect = (0..5)
-            .map(|i| {
-                (me[i] - want_e[i])
-                    .abs()
-                    .max((mw[i] - want_w[i]).abs() / if i == 0 { t_half } else { 1.0 })
-            })
-            .fold(0.0, f64::max);
-        let rho = ef[0][0].hypot(ef[0][1]);
-        let mut m3 = [[-1.0, 0.0], [-1.0, 0.0], ef[0]];
-        m3.sort_by(|a, b| b[0].hypot(b[1]).total_cmp(&a[0].hypot(a[1])));
-        (m3, err, rho, defect)
-    } else {
-        let radius = |m: [[f64; 5]; 5]| {
-            let e = eigenvalues_n(m)[0];
-            e[0].hypot(e[1])
-        };
-        let (rf, rc) = (radius(mf), radius(mc));
-        (
-            [[rf, 0.0], [f64::NAN, 0.0], [f64::NAN, 0.0]],
-            (rf - rc).abs(),
-            rf,
-            0.0,
-        )
-    };
-    let verdict = RattleVerdict::of(rho, err, drift_neutral);
-    let peak = -x[0];
-    let frequency = std::f64::consts::PI / t_half;
-    // The link's motion is no longer a triangle wave: its fundamental over the period
-    // (the half period's flight sampled, the second half by the symmetry).
-    let amplitude = {
-        let n = 400;
-        let h = t_half / n as f64;
-        let mut st = [x[0], x[1], x[0] + 0.5 * arm.h, x[2], x[3], x[4]];
-        let (mut a, mut b) = (0.0, 0.0);
-        for k in 0..n {
-            let t = (k as f64 + 0.5) * h;
-            let mid = arm.rk4(vsc, st, 0.5 * h);
-            // the second half period is -q(t - T/2): the same contribution to the
-            // odd harmonics
-            a += 2.0 * mid[0] * (frequency * t).cos() * h;
-            b += 2.0 * mid[0] * (frequency * t).sin() * h;
-            st = arm.rk4(vsc, st, h);
-        }
-        let period = 2.0 * t_half;
-        2.0 / period * a.hypot(b)
-    };
-    (peak > 0.0 && x[1] > 0.0).then_some(Rattle {
-        amplitude,
-        peak,
-        frequency,
-        impacts_per_second: frequency / std::f64::consts::PI,
-        stable: verdict == RattleVerdict::Stable,
-        verdict,
-        max_multiplier: rho,
-        multipliers: mults,
-        multiplier_error: err,
-        drift_neutral,
-        neutral_defect: defect,
-        state: [x[0], x[1], x[2]],
-        other_state: Some([x[3], x[4]]),
-        band: None,
-    })
-}
-
 /// The SOM-VSC at the Fig. 5 gains (tests).
 #[cfg(test)]
 pub(crate) fn som() -> VscParams {
@@ -1140,295 +819,4 @@ pub(crate) fn assert_returns_in_stepped_arm(
         (qt - (q0 + v0 * 1e-4)).abs() < 5e-3 * peak,
         "link {qt} vs {q0}"
     );
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The stepped joint from the orbit, one period and 0.1 ms later, against the exact
-    /// flow 0.1 ms after the impact: the link at v0, the motor under the torque sat(K
-    /// sigma) of that state, nearly constant over 0.1 ms.
-    fn assert_returns_after_a_period(j: &RattleJoint, c: &VscParams, r: &Rattle) {
-        let end = step_period(j, c, r);
-        let [q0, v0, vm0] = r.state;
-        let (s0, _) = surface(c, r.state);
-        let tau = (c.k * s0).clamp(-c.tau_max, c.tau_max);
-        let want = [q0 + v0 * 1e-4, v0, 0.0, vm0 + tau / j.jm * 1e-4];
-        for (k, scale) in [(0, r.peak), (1, v0.abs()), (3, v0.abs())] {
-            assert!(
-                (end[k] - want[k]).abs() < 2e-3 * scale,
-                "{k}: {end:?} vs {want:?}"
-            );
-        }
-    }
-
-    /// One period and 0.1 ms (past the impact that closes it) of the stepped joint.
-    fn step_period(j: &RattleJoint, c: &VscParams, r: &Rattle) -> [f64; 4] {
-        let period = 2.0 * std::f64::consts::PI / r.frequency;
-        stepped_joint(j, c, r.state, period + 1e-4, 0.0).0
-    }
-
-    #[test]
-    fn fom_rattle_is_a_periodic_orbit_of_the_stepped_joint() {
-        let j = RattleJoint {
-            jm: 5.0,
-            jl: 4.0,
-            h: 0.018,
-            eps: 0.8,
-        };
-        let c = VscParams::default();
-        let found = rattles(&j, &c, (1e-2 * j.h, 5.0 * j.h), (1.0, 400.0));
-        let r = found.iter().find(|r| r.stable).expect("a stable rattle");
-        assert!(!r.drift_neutral);
-        assert_returns_after_a_period(&j, &c, r);
-    }
-
-    #[test]
-    fn saturated_som_rattle_is_drift_neutral() {
-        let j = RattleJoint {
-            jm: 5.0,
-            jl: 4.0,
-            h: 0.018,
-            eps: 0.8,
-        };
-        let c = VscParams {
-            order: SurfaceOrder::Second,
-            ..VscParams::default()
-        };
-        let found = rattles(&j, &c, (1e-2 * j.h, 5.0 * j.h), (1.0, 400.0));
-        assert!(!found.is_empty());
-        assert!(found.iter().all(|r| r.drift_neutral));
-    }
-
-    /// The saturated SOM rattle by hand: under a constant torque `T = tau_max` the gap
-    /// `u t + T t^2 / (2 J_M) = -h` closes in `t`, the impact reverses `u + T t / J_M`
-    /// by `eps`, and the symmetric orbit (`P = -P(0) - T t / 2` of the momentum, `u' =
-    /// -u`) has `t^2 = 2 h J_M (1 - eps) / (T (1 + eps))`, whatever the link inertia;
-    /// the impacts are where the centre of mass is at 0, so the link's peak is `h J_M /
-    /// (2 (J_M + J_L))`. Transverse to the neutral family (the relative velocity
-    /// `u`), `du'/du = -eps u / u_impact = -eps^2`: `-P`'s third multiplier is `eps^2`.
-    /// At eps = 0 (plastic impacts, the torque pulling the motor off the wall at once)
-    /// the same forms hold, the third multiplier 0.
-    #[test]
-    fn saturated_som_rattle_matches_the_closed_form() {
-        for (jl, eps) in [
-            (4.0, 0.8),
-            (4.0, 0.5),
-            (10.75, 0.95),
-            (0.854, 0.8),
-            (4.0, 0.0),
-        ] {
-            let j = RattleJoint {
-                jm: 5.0,
-                jl,
-                h: 0.018,
-                eps,
-            };
-            let c = som();
-            let found = rattles_in_play(&j, &c);
-            let r = found.first().expect("a SOM rattle");
-            let t = (2.0 * j.h * j.jm * (1.0 - eps) / (c.tau_max * (1.0 + eps))).sqrt();
-            let w = std::f64::consts::PI / t;
-            assert!(
-                (r.frequency / w - 1.0).abs() < 1e-6,
-                "{} vs {w}",
-                r.frequency
-            );
-            let peak = j.h * j.jm / (2.0 * (j.jm + j.jl));
-            assert!((r.peak / peak - 1.0).abs() < 1e-6, "{} vs {peak}", r.peak);
-            assert!(r.drift_neutral);
-            // Its band holds it (rattle_band's tests check the band itself).
-            assert_eq!(r.verdict, RattleVerdict::StableBand);
-            assert!(r.stable && r.band.is_some_and(|b| b.bounded));
-            // The multiplier, its error estimate, and the neutral structure of the
-            // finite-difference Jacobian.
-            assert!(r.multiplier_error < 1e-5, "{}", r.multiplier_error);
-            assert!(
-                (r.max_multiplier - eps * eps).abs() < 1e-5,
-                "{} vs eps^2 {}",
-                r.max_multiplier,
-                eps * eps
-            );
-            assert!(r.neutral_defect < 1e-5, "{}", r.neutral_defect);
-        }
-    }
-
-    /// The plastic (eps = 0) SOM orbit, found in two unknowns, is an orbit of the stepped
-    /// joint (its own impact law, eps = 0): one period and 0.1 ms after the impact, the
-    /// state just after it advanced by 0.1 ms.
-    #[test]
-    fn plastic_som_rattle_is_a_periodic_orbit_of_the_stepped_joint() {
-        let j = RattleJoint {
-            jm: 5.0,
-            jl: 4.0,
-            h: 0.018,
-            eps: 0.0,
-        };
-        let c = som();
-        let r = *rattles_in_play(&j, &c)
-            .first()
-            .expect("a plastic SOM rattle");
-        assert_eq!(
-            r.state[1], r.state[2],
-            "motor and link together after a plastic impact"
-        );
-        let (s0, _) = surface(&c, r.state);
-        assert!(c.k * s0 < 0.0, "the torque pulls the motor off the wall");
-        assert_returns_after_a_period(&j, &c, &r);
-    }
-
-    /// The common velocity of motor and link is neutral in a direct simulation (the
-    /// stepped joint, independent of the exact flow): a kick of the motor's velocity
-    /// leaves the link's mean velocity at the kick's share of the momentum, period after
-    /// period (the mean drifts, nothing restores it), while the cycle's shape returns.
-    #[test]
-    fn som_rattle_common_velocity_is_neutral_in_the_stepped_joint() {
-        let j = RattleJoint {
-            jm: 5.0,
-            jl: 4.0,
-            h: 0.018,
-            eps: 0.8,
-        };
-        let c = som();
-        let r = *rattles_in_play(&j, &c).first().expect("a SOM rattle");
-        let dv = 2e-3 * r.state[1];
-        let kicked = Rattle {
-            state: [r.state[0], r.state[1], r.state[2] + dv],
-            ..r
-        };
-        let period = 2.0 * std::f64::consts::PI / r.frequency;
-        // Over the k-th period, less the stepped orbit's own drift.
-        let mean_v = |k: f64| {
-            let drift = |r: &Rattle| {
-                step_for(&j, &c, r, k * period).0 - step_for(&j, &c, r, (k - 1.0) * period).0
-            };
-            (drift(&kicked) - drift(&r)) / period
-        };
-        let (v10, v20) = (mean_v(10.0), mean_v(20.0));
-        // The kick's momentum share, less what the decaying transient of the relative
-        // velocity moves (the flight times, so the torque's impulses, change with it).
-        let share = j.jm * dv / (j.jm + j.jl);
-        assert!(
-            v20 > 0.5 * share && v20 < 1.5 * share,
-            "mean link velocity {v20} vs the momentum share {share}"
-        );
-        assert!(
-            (v20 / v10 - 1.0).abs() < 0.02,
-            "{v10} then {v20}: not neutral"
-        );
-        // The FOM orbit is asymptotically stable: the same kick dies out.
-        let f = VscParams::default();
-        let rf = *rattles_in_play(&j, &f)
-            .iter()
-            .find(|r| r.stable)
-            .expect("a stable FOM rattle");
-        assert!(!rf.drift_neutral && rf.verdict == RattleVerdict::Stable);
-        let kicked = Rattle {
-            state: [rf.state[0], rf.state[1], rf.state[2] + 2e-3 * rf.state[1]],
-            ..rf
-        };
-        let pf = 2.0 * std::f64::consts::PI / rf.frequency;
-        let (q, _) = step_for(&j, &f, &kicked, 30.0 * pf);
-        let (q29, _) = step_for(&j, &f, &kicked, 29.0 * pf);
-        assert!(
-            ((q - q29) / pf).abs() < 0.05 * j.jm * 2e-3 * rf.state[1] / (j.jm + j.jl),
-            "FOM mean velocity {}",
-            (q - q29) / pf
-        );
-    }
-
-    /// The stepped joint from `r.state` over `t`: `(q, v)`.
-    fn step_for(j: &RattleJoint, c: &VscParams, r: &Rattle, t: f64) -> (f64, f64) {
-        let ([q, v, _, _], _) = stepped_joint(j, c, r.state, t, 0.0);
-        (q, v)
-    }
-
-    /// The coupled-arm orbit (RK4 flow, numerical fundamental) without coupling is the
-    /// free link's (exact piecewise-polynomial flow, triangle wave): two implementations
-    /// of the same orbit, its multipliers included.
-    #[test]
-    fn uncoupled_arm_rattle_is_the_free_link_rattle() {
-        for c in [VscParams::default(), som()] {
-            let j = RattleJoint {
-                jm: 5.0,
-                jl: 4.0,
-                h: 0.018,
-                eps: 0.8,
-            };
-            let arm = RattleArm {
-                jm: j.jm,
-                h: j.h,
-                eps: j.eps,
-                m_tt: j.jl,
-                m_to: 0.0,
-                m_oo: 15.75,
-                other: VscParams::default(),
-            };
-            let free = rattles_in_play(&j, &c);
-            let r = free
-                .iter()
-                .find(|r| r.verdict.attracting())
-                .expect("an orbit");
-            let a = coupled_rattle(&arm, &c, r, 1e-5).expect("the coupled-arm orbit");
-            assert!(
-                (a.frequency / r.frequency - 1.0).abs() < 1e-6,
-                "{a:?} vs {r:?}"
-            );
-            assert!((a.peak / r.peak - 1.0).abs() < 1e-6, "{a:?} vs {r:?}");
-            assert!(
-                (a.amplitude / r.amplitude - 1.0).abs() < 1e-4,
-                "{a:?} vs {r:?}"
-            );
-            assert_eq!(a.verdict, r.verdict);
-            assert_eq!(a.drift_neutral, r.drift_neutral);
-            // The other joint stays at rest; its multipliers join the free link's: its
-            // linear loop `m_oo q'' = -K (q' + c q)`, underdamped, decays by
-            // `exp(-K t / (2 m_oo))` over the half period `t`.
-            let [qo, wo] = a.other_state.unwrap();
-            assert!(qo.abs() < 1e-9 && wo.abs() < 1e-9, "{qo} {wo}");
-            let o = &arm.other;
-            assert!(o.k * o.k < 4.0 * arm.m_oo * o.k * o.c);
-            let t_half = std::f64::consts::PI / r.frequency;
-            let other = (-o.k * t_half / (2.0 * arm.m_oo)).exp();
-            let want = r.max_multiplier.max(other);
-            assert!(
-                (a.max_multiplier - want).abs() < 1e-4,
-                "{} vs {want} (free link {}, other joint {other})",
-                a.max_multiplier,
-                r.max_multiplier
-            );
-        }
-    }
-
-    /// The coupled-arm orbit is a periodic orbit of the same arm stepped directly
-    /// (semi-implicit Euler at 1 us, the impact applied at the step the gap is crossed).
-    #[test]
-    fn coupled_arm_rattle_is_a_periodic_orbit_of_the_stepped_arm() {
-        let arm = RattleArm::from_robot(&RobotParams::default(), 1, 0.8, VscParams::default());
-        let c = som();
-        let j = RattleJoint {
-            jm: arm.jm,
-            jl: arm.impact_inertia(),
-            h: arm.h,
-            eps: arm.eps,
-        };
-        let seed = *rattles_in_play(&j, &c).first().expect("a free-link orbit");
-        let r = coupled_rattle(&arm, &c, &seed, 1e-5).expect("the coupled-arm orbit");
-        // It differs from the free link's: the link accelerates between impacts.
-        assert!(
-            r.frequency < 0.95 * seed.frequency,
-            "{} vs {}",
-            r.frequency,
-            seed.frequency
-        );
-        assert_returns_in_stepped_arm(
-            &arm,
-            &c,
-            r.state,
-            r.other_state.unwrap(),
-            r.frequency,
-            r.peak,
-        );
-    }
 }
