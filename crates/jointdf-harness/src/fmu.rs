@@ -387,6 +387,18 @@ impl Fmu {
         &self.vars
     }
 
+    /// Whether the modelDescription declares a Real input called `name`.
+    pub fn has_input(&self, name: &str) -> bool {
+        self.var(name)
+            .is_some_and(|v| v.causality == Causality::Input && v.ty == VarType::Real)
+    }
+
+    /// Whether the modelDescription declares a Real output called `name`.
+    pub fn has_output(&self, name: &str) -> bool {
+        self.var(name)
+            .is_some_and(|v| v.causality == Causality::Output && v.ty == VarType::Real)
+    }
+
     /// Value reference of `name`, which must exist (an interface fact of docs/fmus.md).
     pub fn vr(&self, name: &str) -> Result<u32, Error> {
         self.var(name).map(|v| v.vr).ok_or_else(|| Error::Import {

@@ -352,8 +352,8 @@ fn simulate(
         robot.set_parameter(var, value)?;
     }
     // instantiate and parameterize both controllers, then initialize robot first
-    let mut c1 = controller(&ctrl_fmus[0], sc, 0, &ctrl_params[0], id)?;
-    let mut c2 = controller(&ctrl_fmus[1], sc, 1, &ctrl_params[1], id)?;
+    let mut c1 = controller(&ctrl_fmus[0], 0, &ctrl_params[0], id)?;
+    let mut c2 = controller(&ctrl_fmus[1], 1, &ctrl_params[1], id)?;
     robot.enter_initialization_mode(t0)?;
     robot.exit_initialization_mode(t0)?;
     for c in [&mut c1, &mut c2] {

@@ -186,15 +186,18 @@ pub(crate) fn loop_joints(robot: &Fmu, ctrls: [&Fmu; 2], has_ddq: [bool; 2]) -> 
     on
 }
 
-/// Controller `j`: instantiated, wired and parameterized (not yet initialized).
+/// Controller `j`: instantiated, wired and parameterized (not yet initialized). The
+/// wiring is read from its modelDescription: the references and measurements it
+/// declares as inputs (`q_ref`, `dq_ref`, `q`, `dq` always; `ddq_ref` and `ddq` when
+/// declared, as by the VSC, whose second-order surface uses them), `tau` and, when
+/// declared, `sigma`.
 pub(crate) fn controller<'f>(
     f: &'f Fmu,
-    sc: &Scenario,
     j: usize,
     params: &[(&Var, Value)],
     id: u64,
 ) -> Result<Controller<'f>, Error> {
-    let has_ddq = sc.joints[j].controller == ControllerKind::Vsc;
+    let has_ddq = f.has_input("ddq");
     let mut inputs = vec![f.vr("q_ref")?, f.vr("dq_ref")?];
     if has_ddq {
         inputs.push(f.vr("ddq_ref")?);
@@ -204,7 +207,7 @@ pub(crate) fn controller<'f>(
         inputs.push(f.vr("ddq")?);
     }
     let mut outputs = vec![f.vr("tau")?];
-    if has_ddq {
+    if f.has_output("sigma") {
         outputs.push(f.vr("sigma")?);
     }
     let mut slave = f.instantiate(format!("joint{}#{id}", j + 1))?;

@@ -56,7 +56,7 @@ use std::io::Write;
 use std::path::Path;
 
 use super::setup::check_parameters;
-use super::{ControllerKind, Error, Fmus, Master, Scenario, Value};
+use super::{Error, Fmus, Master, Scenario, Value};
 
 /// The name of every component's parameter set (ecos applies a set only when named).
 pub const PARAMETER_SET: &str = "scenario";
@@ -161,8 +161,9 @@ pub fn system_structure(fmus: &Fmus, sc: &Scenario) -> Result<String, Error> {
             &joint.parameters,
             "set by the master",
         )?;
-        let vsc = joint.controller == ControllerKind::Vsc;
-        let measured: &[&str] = if vsc {
+        // The measurements the controller declares as inputs (a VSC also takes ddq).
+        let with_ddq = fmu.has_input("ddq");
+        let measured: &[&str] = if with_ddq {
             &["q", "dq", "ddq"]
         } else {
             &["q", "dq"]
@@ -179,7 +180,11 @@ pub fn system_structure(fmus: &Fmus, sc: &Scenario) -> Result<String, Error> {
                 u.to_string(),
             ));
         }
-        let outputs: &[&str] = if vsc { &["tau", "sigma"] } else { &["tau"] };
+        let outputs: &[&str] = if fmu.has_output("sigma") {
+            &["tau", "sigma"]
+        } else {
+            &["tau"]
+        };
         for y in outputs {
             conn.push_str(&format!(
                 "          <ssd:Connector name=\"{y}\" kind=\"output\"><ssc:Real/></ssd:Connector>\n"
@@ -197,7 +202,7 @@ pub fn system_structure(fmus: &Fmus, sc: &Scenario) -> Result<String, Error> {
         }
         pv.push_str(&param_xml("q_ref", "Real", &format!("{:e}", refs[j])));
         pv.push_str(&param_xml("dq_ref", "Real", "0"));
-        if vsc {
+        if fmu.has_input("ddq_ref") {
             pv.push_str(&param_xml("ddq_ref", "Real", "0"));
         }
         elements.push_str(&component(&name, model, &conn, &pv));
