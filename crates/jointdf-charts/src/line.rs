@@ -4,7 +4,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::axis::{Scale, axis_for, scale_note};
+use crate::axis::{Axis, Scale, axis_for, scale_note};
 use crate::colors::{Rgb, family_color, rgb};
 use crate::legend::{LegendEntry, LegendSym, draw_legend, legend_width};
 use crate::{ChartError, FONT, SIZE, err};
@@ -328,7 +328,16 @@ fn draw_lines_on<DB: DrawingBackend>(
         .light_line_style(RGBColor(238, 238, 238))
         .draw()
         .map_err(err)?;
-    // Axes through the origin where they fall inside.
+    draw_origin_axes(&mut chart)?;
+    draw_series(&mut chart, plot, colors)?;
+    draw_markers(&mut chart, plot)
+}
+
+/// The chart of a line plot: `Axis` coordinates on both sides.
+type LineChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<Axis, Axis>>;
+
+/// The axes through the origin where they fall inside.
+fn draw_origin_axes<DB: DrawingBackend>(chart: &mut LineChart<'_, DB>) -> Result<(), ChartError> {
     let (xr, yr) = (chart.x_range(), chart.y_range());
     let axis_style = ShapeStyle::from(&RGBColor(90, 90, 90)).stroke_width(1);
     if xr.start < 0.0 && xr.end > 0.0 {
@@ -347,6 +356,16 @@ fn draw_lines_on<DB: DrawingBackend>(
             )))
             .map_err(err)?;
     }
+    Ok(())
+}
+
+/// Each series in its colour (dashed or solid, broken at non-finite points), with a
+/// circle at its start if asked.
+fn draw_series<DB: DrawingBackend>(
+    chart: &mut LineChart<'_, DB>,
+    plot: &LinePlot,
+    colors: &[Rgb],
+) -> Result<(), ChartError> {
     for (s, &c) in plot.series.iter().zip(colors) {
         let st = ShapeStyle::from(&rgb(c)).stroke_width(2);
         for seg in segments(&s.points) {
@@ -370,6 +389,14 @@ fn draw_lines_on<DB: DrawingBackend>(
                 .map_err(err)?;
         }
     }
+    Ok(())
+}
+
+/// The markers: black circles, filled or hollow (white inside).
+fn draw_markers<DB: DrawingBackend>(
+    chart: &mut LineChart<'_, DB>,
+    plot: &LinePlot,
+) -> Result<(), ChartError> {
     for m in &plot.markers {
         if !(m.x.is_finite() && m.y.is_finite()) {
             continue;

@@ -2,7 +2,7 @@
 
 use plotters::prelude::*;
 
-use crate::axis::{Scale, axis_for, scale_note};
+use crate::axis::{Axis, Scale, axis_for, scale_note};
 use crate::colors::{PALETTE, rgb};
 use crate::legend::{LegendEntry, LegendSym, draw_legend, draw_shape, legend_width};
 use crate::line::title_block;
@@ -31,28 +31,7 @@ pub fn predicted_vs_simulated(
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let body = title_block(&root, title, "")?;
-        let mut legend: Vec<LegendEntry> = groups
-            .iter()
-            .enumerate()
-            .map(|(i, g)| LegendEntry {
-                sym: LegendSym::Shape {
-                    color: PALETTE[i % PALETTE.len()],
-                    shape: i,
-                },
-                text: format!("{} ({})", g.label, g.points.len()),
-            })
-            .collect();
-        legend.push(LegendEntry {
-            sym: LegendSym::Line {
-                color: (0, 0, 0),
-                dashed: false,
-            },
-            text: "y = x".into(),
-        });
-        legend.push(LegendEntry {
-            sym: LegendSym::Swatch((200, 200, 200)),
-            text: "±10 %".into(),
-        });
+        let legend = scatter_legend(groups);
         let lw = legend_width(&legend);
         let (w, _) = body.dim_in_pixel();
         let (area, legend_area) = body.split_horizontally(w - lw);
@@ -87,38 +66,76 @@ pub fn predicted_vs_simulated(
             .light_line_style(RGBColor(238, 238, 238))
             .draw()
             .map_err(err)?;
-        // The band as a polygon: straight in linear and in log-log axes.
-        let band = vec![
-            (lo, 0.9 * lo),
-            (hi, 0.9 * hi),
-            (hi, 1.1 * hi),
-            (lo, 1.1 * lo),
-        ];
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                band,
-                RGBColor(200, 200, 200).filled(),
-            )))
-            .map_err(err)?;
-        chart
-            .draw_series(LineSeries::new(
-                vec![(lo, lo), (hi, hi)],
-                BLACK.stroke_width(1),
-            ))
-            .map_err(err)?;
-        for (i, g) in groups.iter().enumerate() {
-            let color = rgb(PALETTE[i % PALETTE.len()]);
-            let plotting = chart.plotting_area();
-            for &(x, y) in g.points.iter().filter(|p| ok(p.0) && ok(p.1)) {
-                let px = plotting.map_coordinate(&(x, y));
-                let (ox, oy) = plotting.get_base_pixel();
-                let abs = plotting.strip_coord_spec();
-                draw_shape(&abs, (px.0 - ox, px.1 - oy), i, color)?;
-            }
-        }
+        draw_band_and_points(&mut chart, groups, (lo, hi), ok)?;
         root.present().map_err(err)?;
     }
     Ok(svg)
+}
+
+/// The legend: one shape per group (with its count), `y = x` and the band.
+fn scatter_legend(groups: &[ScatterGroup]) -> Vec<LegendEntry> {
+    let mut legend: Vec<LegendEntry> = groups
+        .iter()
+        .enumerate()
+        .map(|(i, g)| LegendEntry {
+            sym: LegendSym::Shape {
+                color: PALETTE[i % PALETTE.len()],
+                shape: i,
+            },
+            text: format!("{} ({})", g.label, g.points.len()),
+        })
+        .collect();
+    legend.push(LegendEntry {
+        sym: LegendSym::Line {
+            color: (0, 0, 0),
+            dashed: false,
+        },
+        text: "y = x".into(),
+    });
+    legend.push(LegendEntry {
+        sym: LegendSym::Swatch((200, 200, 200)),
+        text: "±10 %".into(),
+    });
+    legend
+}
+
+/// The grey +-10 % band and `y = x` over `[lo, hi]`, then each group's points.
+fn draw_band_and_points<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<Axis, Axis>>,
+    groups: &[ScatterGroup],
+    (lo, hi): (f64, f64),
+    ok: impl Fn(f64) -> bool,
+) -> Result<(), ChartError> {
+    // The band as a polygon: straight in linear and in log-log axes.
+    let band = vec![
+        (lo, 0.9 * lo),
+        (hi, 0.9 * hi),
+        (hi, 1.1 * hi),
+        (lo, 1.1 * lo),
+    ];
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            band,
+            RGBColor(200, 200, 200).filled(),
+        )))
+        .map_err(err)?;
+    chart
+        .draw_series(LineSeries::new(
+            vec![(lo, lo), (hi, hi)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(err)?;
+    for (i, g) in groups.iter().enumerate() {
+        let color = rgb(PALETTE[i % PALETTE.len()]);
+        let plotting = chart.plotting_area();
+        for &(x, y) in g.points.iter().filter(|p| ok(p.0) && ok(p.1)) {
+            let px = plotting.map_coordinate(&(x, y));
+            let (ox, oy) = plotting.get_base_pixel();
+            let abs = plotting.strip_coord_spec();
+            draw_shape(&abs, (px.0 - ox, px.1 - oy), i, color)?;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -327,23 +327,9 @@ impl DecoupledJoint {
         num: &Numerics,
     ) -> Result<ForcedResponse, DfError> {
         let n = num.steps_per_period;
-        let period = 2.0 * PI / w;
         let t1 = Self::t1(torque, n);
         let mut r = self.robot(0.0)?;
-        // Place the motor on the symmetric free-motion orbit, qm - q = -T1/(J_M w^2) at
-        // t = 0, when that orbit fits in the play; otherwise start it at the centre (the
-        // choice matters: coexisting attractors exist, see the crate docs).
-        if self.model == JointModel::Backlash && self.half_h > 0.0 {
-            let amp = t1 / (self.j_motor * w * w);
-            let d = if amp < self.half_h { -amp } else { 0.0 };
-            if d != 0.0 {
-                let t_pulse = 0.125 * period;
-                let f = d.abs() * self.j_motor / (t_pulse * t_pulse);
-                let s = d.signum();
-                r.advance(t_pulse, [0.0, s * f]).map_err(integ)?;
-                r.advance(2.0 * t_pulse, [0.0, -s * f]).map_err(integ)?;
-            }
-        }
+        self.place_motor(&mut r, t1, w)?;
         let t0 = r.time();
         let mut q = Vec::with_capacity(n as usize + 1);
         let mut qm = Vec::with_capacity(n as usize + 1);
@@ -398,56 +384,89 @@ impl DecoupledJoint {
                 work,
             ));
         }
-        // Not periodic: long-window average.
-        let wp = num.window_periods.max(2);
-        let mut qw = Vec::with_capacity((wp * n) as usize + 1);
-        let mut qmw = Vec::with_capacity((wp * n) as usize + 1);
-        let mut work = 0.0;
-        let imp0 = r.outputs([0.0; 2]).impacts[1];
-        for p in 0..wp {
-            if p > 0 {
-                qw.pop();
-                qmw.pop();
+        long_window_average(&mut r, t0, torque, w, t1, periods, num)
+    }
+
+    /// Places the motor on the symmetric free-motion orbit, `qm - q = -T1/(J_M w^2)` at
+    /// `t = 0`, when that orbit fits in the play; otherwise leaves it at the centre (the
+    /// choice matters: coexisting attractors exist, see the crate docs).
+    fn place_motor(&self, r: &mut Robot, t1: f64, w: f64) -> Result<(), DfError> {
+        if self.model == JointModel::Backlash && self.half_h > 0.0 {
+            let period = 2.0 * PI / w;
+            let amp = t1 / (self.j_motor * w * w);
+            let d = if amp < self.half_h { -amp } else { 0.0 };
+            if d != 0.0 {
+                let t_pulse = 0.125 * period;
+                let f = d.abs() * self.j_motor / (t_pulse * t_pulse);
+                let s = d.signum();
+                r.advance(t_pulse, [0.0, s * f]).map_err(integ)?;
+                r.advance(2.0 * t_pulse, [0.0, -s * f]).map_err(integ)?;
             }
-            drive_from(
-                &mut r,
-                t0,
-                torque,
-                w,
-                n,
-                periods,
-                Some((&mut qw, &mut qmw, &mut work)),
-            )?;
-            periods += 1;
         }
-        let imp1 = r.outputs([0.0; 2]).impacts[1];
-        let h_all = analyse(&qw, wp as usize, true);
-        let hm_all = analyse(&qmw, wp as usize, true);
-        let mid = (wp / 2 * n) as usize;
-        let h_a = analyse(&qw[..=mid], (wp / 2) as usize, true);
-        let h_b = analyse(&qw[mid..], (wp - wp / 2) as usize, true);
-        let scale = h_all.fundamental.abs();
-        let spread = if scale > 0.0 {
-            (h_a.fundamental - h_b.fundamental).abs() / scale
-        } else {
-            0.0
-        };
-        let moving = scale > 0.0;
-        Ok(finish(
+        Ok(())
+    }
+}
+
+/// A response that did not become periodic: the fundamental averaged over
+/// `num.window_periods` more periods, with its spread between the window's halves.
+fn long_window_average(
+    r: &mut Robot,
+    t0: f64,
+    torque: f64,
+    w: f64,
+    t1: f64,
+    mut periods: u32,
+    num: &Numerics,
+) -> Result<ForcedResponse, DfError> {
+    let n = num.steps_per_period;
+    let wp = num.window_periods.max(2);
+    let mut qw = Vec::with_capacity((wp * n) as usize + 1);
+    let mut qmw = Vec::with_capacity((wp * n) as usize + 1);
+    let mut work = 0.0;
+    let imp0 = r.outputs([0.0; 2]).impacts[1];
+    for p in 0..wp {
+        if p > 0 {
+            qw.pop();
+            qmw.pop();
+        }
+        drive_from(
+            r,
+            t0,
             torque,
             w,
-            t1,
-            h_all.fundamental,
-            hm_all.fundamental,
-            h_all.distortion,
-            false,
-            spread,
+            n,
             periods,
-            moving,
-            f64::from(imp1 - imp0) / f64::from(wp),
-            work / f64::from(wp),
-        ))
+            Some((&mut qw, &mut qmw, &mut work)),
+        )?;
+        periods += 1;
     }
+    let imp1 = r.outputs([0.0; 2]).impacts[1];
+    let h_all = analyse(&qw, wp as usize, true);
+    let hm_all = analyse(&qmw, wp as usize, true);
+    let mid = (wp / 2 * n) as usize;
+    let h_a = analyse(&qw[..=mid], (wp / 2) as usize, true);
+    let h_b = analyse(&qw[mid..], (wp - wp / 2) as usize, true);
+    let scale = h_all.fundamental.abs();
+    let spread = if scale > 0.0 {
+        (h_a.fundamental - h_b.fundamental).abs() / scale
+    } else {
+        0.0
+    };
+    let moving = scale > 0.0;
+    Ok(finish(
+        torque,
+        w,
+        t1,
+        h_all.fundamental,
+        hm_all.fundamental,
+        h_all.distortion,
+        false,
+        spread,
+        periods,
+        moving,
+        f64::from(imp1 - imp0) / f64::from(wp),
+        work / f64::from(wp),
+    ))
 }
 
 #[allow(clippy::too_many_arguments)]

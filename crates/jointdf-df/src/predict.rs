@@ -296,36 +296,76 @@ pub fn predict_loop<P: LoopPlant + ?Sized>(
         Some(n) => opts.tol.max(50.0 * n.rel_tol),
         None => opts.tol,
     };
-    // Grid nodes (xi, eta).
+    let (etas, nodes) = grid_nodes(plant, &bounds, na, nw);
+    let vals: Vec<Option<Complex>> = nodes
+        .par_iter()
+        .map(|&(xi, eta)| prob.eval(xi, eta).ok().map(|e| e.f))
+        .collect();
+    let mut seeds = sign_change_seeds(&vals, &nodes, na, nw);
+    seeds.extend(small_minimum_seeds(&vals, &nodes, na, nw));
+    // Newton from every seed.
+    let box_xi = {
+        let (lo0, hi0) = xi_range(plant, &bounds, etas[0]);
+        let (lo1, hi1) = xi_range(plant, &bounds, etas[nw - 1]);
+        (lo0.min(lo1) - 2.0, hi0.max(hi1) + 2.0)
+    };
+    let box_eta = (etas[0] - 1.0, etas[nw - 1] + 1.0);
+    let sols: Vec<Option<Prediction>> = seeds
+        .par_iter()
+        .map(|&s| {
+            newton(&prob, s, tol, opts, box_xi, box_eta)
+                .and_then(|z| finish(&prob, z, opts, &bounds, tol))
+        })
+        .collect();
+    let merge = if prob.numerical { 2e-2 } else { 1e-5 };
+    Ok(deduplicated(sols.into_iter().flatten(), merge))
+}
+
+/// The range of the grid's first coordinate `xi` at `eta = ln w`: `ln a` over the
+/// amplitude bounds, or `ln T` over the torques that give them (halved and doubled).
+fn xi_range<P: LoopPlant + ?Sized>(plant: &P, bounds: &Bounds, eta: f64) -> (f64, f64) {
+    match plant.coordinate() {
+        Coordinate::Amplitude => (bounds.a_min.ln(), bounds.a_max.ln()),
+        Coordinate::Torque => {
+            let w = eta.exp();
+            let lo = plant.torque_estimate(bounds.a_min, w);
+            let hi = plant.torque_estimate(bounds.a_max, w);
+            ((0.5 * lo).ln(), (2.0 * hi).ln())
+        }
+    }
+}
+
+/// The seeding grid: `nw` frequencies log-spaced over the bounds, and the `na x nw`
+/// nodes `(xi, eta)`, amplitude index fastest.
+fn grid_nodes<P: LoopPlant + ?Sized>(
+    plant: &P,
+    bounds: &Bounds,
+    na: usize,
+    nw: usize,
+) -> (Vec<f64>, Vec<(f64, f64)>) {
     let etas: Vec<f64> = (0..nw)
         .map(|j| {
             bounds.w_min.ln() + (bounds.w_max.ln() - bounds.w_min.ln()) * j as f64 / (nw - 1) as f64
         })
         .collect();
-    let xi_range = |eta: f64| -> (f64, f64) {
-        match plant.coordinate() {
-            Coordinate::Amplitude => (bounds.a_min.ln(), bounds.a_max.ln()),
-            Coordinate::Torque => {
-                let w = eta.exp();
-                let lo = plant.torque_estimate(bounds.a_min, w);
-                let hi = plant.torque_estimate(bounds.a_max, w);
-                ((0.5 * lo).ln(), (2.0 * hi).ln())
-            }
-        }
-    };
     let nodes: Vec<(f64, f64)> = (0..na * nw)
         .map(|k| {
             let (i, j) = (k % na, k / na);
             let eta = etas[j];
-            let (lo, hi) = xi_range(eta);
+            let (lo, hi) = xi_range(plant, bounds, eta);
             (lo + (hi - lo) * i as f64 / (na - 1) as f64, eta)
         })
         .collect();
-    let vals: Vec<Option<Complex>> = nodes
-        .par_iter()
-        .map(|&(xi, eta)| prob.eval(xi, eta).ok().map(|e| e.f))
-        .collect();
-    // Candidate cells.
+    (etas, nodes)
+}
+
+/// The centres of the grid cells where `F` winds around 0 or both its parts change sign.
+fn sign_change_seeds(
+    vals: &[Option<Complex>],
+    nodes: &[(f64, f64)],
+    na: usize,
+    nw: usize,
+) -> Vec<(f64, f64)> {
     let mut seeds: Vec<(f64, f64)> = Vec::new();
     let idx = |i: usize, j: usize| j * na + i;
     for j in 0..nw - 1 {
@@ -350,7 +390,18 @@ pub fn predict_loop<P: LoopPlant + ?Sized>(
             }
         }
     }
-    // Small local minima of |F| at interior nodes.
+    seeds
+}
+
+/// The interior nodes where `|F|` is a local minimum below 0.2.
+fn small_minimum_seeds(
+    vals: &[Option<Complex>],
+    nodes: &[(f64, f64)],
+    na: usize,
+    nw: usize,
+) -> Vec<(f64, f64)> {
+    let mut seeds = Vec::new();
+    let idx = |i: usize, j: usize| j * na + i;
     for j in 1..nw - 1 {
         for i in 1..na - 1 {
             let Some(f0) = vals[idx(i, j)] else { continue };
@@ -377,24 +428,14 @@ pub fn predict_loop<P: LoopPlant + ?Sized>(
             }
         }
     }
-    // Newton from every seed.
-    let box_xi = {
-        let (lo0, hi0) = xi_range(etas[0]);
-        let (lo1, hi1) = xi_range(etas[nw - 1]);
-        (lo0.min(lo1) - 2.0, hi0.max(hi1) + 2.0)
-    };
-    let box_eta = (etas[0] - 1.0, etas[nw - 1] + 1.0);
-    let sols: Vec<Option<Prediction>> = seeds
-        .par_iter()
-        .map(|&s| {
-            newton(&prob, s, tol, opts, box_xi, box_eta)
-                .and_then(|z| finish(&prob, z, opts, &bounds, tol))
-        })
-        .collect();
-    // Deduplicate.
+    seeds
+}
+
+/// The solutions with the ones closer than `merge` in `ln a` and `ln w` merged (the
+/// smaller residual kept), sorted by frequency then amplitude.
+fn deduplicated(sols: impl Iterator<Item = Prediction>, merge: f64) -> Vec<Prediction> {
     let mut out: Vec<Prediction> = Vec::new();
-    let merge = if prob.numerical { 2e-2 } else { 1e-5 };
-    for p in sols.into_iter().flatten() {
+    for p in sols {
         if let Some(q) = out.iter_mut().find(|q| {
             (q.amplitude.ln() - p.amplitude.ln()).abs() < merge
                 && (q.frequency.ln() - p.frequency.ln()).abs() < merge
@@ -411,7 +452,7 @@ pub fn predict_loop<P: LoopPlant + ?Sized>(
             .total_cmp(&b.frequency)
             .then(a.amplitude.total_cmp(&b.amplitude))
     });
-    Ok(out)
+    out
 }
 
 /// Finite-difference steps in (xi, eta).

@@ -20,7 +20,7 @@ use std::path::PathBuf;
 
 use fmu_model::{Model, ParamValue, ParameterError, ParameterInfo, with_parameters};
 use jointdf::charts::{self, Family, fmt_num};
-use jointdf_df::map::{controller_map, plant_map_torque, plant_map_warm};
+use jointdf_df::map::{PlantMap, controller_map, plant_map_torque, plant_map_warm};
 use jointdf_df::plant::{link_inertia, motor_inertia};
 use jointdf_df::{
     Complex, ControllerDf, Coordinate, CoupledPlant, Numerics, PlantDf, StaticNonlinearity,
@@ -247,28 +247,9 @@ struct PlantOut<'a> {
     points: Vec<PlantPointOut>,
 }
 
-fn run_plant(cmd: PlantCmd) -> Result<(), Failure> {
-    let plant = build_plant(&cmd.model, &cmd.params)?;
-    let ws = parse_list(&cmd.w, "--w (frequencies)")?;
-    let (xs, axis) = match (&cmd.a, &cmd.torque) {
-        (Some(a), None) => (parse_list(a, "--a (amplitudes)")?, Coordinate::Amplitude),
-        (None, Some(t)) => (
-            parse_list(t, "--torque (torque amplitudes)")?,
-            Coordinate::Torque,
-        ),
-        _ => {
-            return Err(Failure::usage(
-                "give the amplitudes with --a (position, rad) or --torque (N m), one of the two",
-            ));
-        }
-    };
-    let fam = family(&cmd.out, ws.len())?;
-    let map = match axis {
-        Coordinate::Amplitude => plant_map_warm(&plant, &xs, &ws),
-        Coordinate::Torque => plant_map_torque(&plant, &xs, &ws),
-    };
-    let points: Vec<PlantPointOut> = map
-        .points
+/// The plant map's points as printed: the response where there is one, else the error.
+fn plant_points(map: &PlantMap) -> Vec<PlantPointOut> {
+    map.points
         .iter()
         .map(|mp| match &mp.point {
             Some(p) => PlantPointOut {
@@ -300,7 +281,106 @@ fn run_plant(cmd: PlantCmd) -> Result<(), Failure> {
                 error: mp.error.clone(),
             },
         })
-        .collect();
+        .collect()
+}
+
+/// The plant map as a table on stdout (one line a point, with notes).
+fn print_plant_table(plant: &PlantDf, joint: i64, axis: Coordinate, points: &[PlantPointOut]) {
+    println!(
+        "# N_p(a, w) of the decoupled {}: torque T cos(w t) in, link position out",
+        describe_plant(plant, joint)
+    );
+    println!(
+        "{:>13}{:>13}{:>13}{:>13}{:>13}{:>13}{:>13}{:>13}{:>13}  notes",
+        "a [rad]",
+        "w [rad/s]",
+        "T [N m]",
+        "Re N_p",
+        "Im N_p",
+        "Re -1/N_p",
+        "Im -1/N_p",
+        "distortion",
+        "rel. error"
+    );
+    for p in points {
+        if let Some(e) = &p.error {
+            println!(
+                "{}{}{:>13}  failed: {e}",
+                cell(if axis == Coordinate::Amplitude {
+                    p.requested
+                } else {
+                    f64::NAN
+                }),
+                cell(p.frequency),
+                if axis == Coordinate::Torque {
+                    cell(p.requested)
+                } else {
+                    "-".into()
+                }
+            );
+            continue;
+        }
+        let ni = p.neg_inv_np.unwrap_or(Complex::new(f64::NAN, f64::NAN));
+        let np = p.np.unwrap_or(Complex::ZERO);
+        let mut notes = Vec::new();
+        if axis == Coordinate::Amplitude
+            && let Some(a) = p.amplitude
+            && (a / p.requested - 1.0).abs() > 0.01
+        {
+            notes.push(format!(
+                "a = {} rad not reached: closest found",
+                fmt_num(p.requested)
+            ));
+        }
+        if p.moving == Some(false) {
+            notes.push("link does not move (N_p = 0)".to_string());
+        }
+        if p.periodic == Some(false) {
+            notes.push("not periodic: long-window average, rel. error = spread".to_string());
+        }
+        if let Some(k) = p.impacts_per_period
+            && k > 0.0
+        {
+            notes.push(format!("{} impacts/period", fmt_num(k)));
+        }
+        println!(
+            "{}{}{}{}{}{}{}{}{}  {}",
+            cell(p.amplitude.unwrap_or(f64::NAN)),
+            cell(p.frequency),
+            cell(p.torque.unwrap_or(f64::NAN)),
+            cell(np.re),
+            cell(np.im),
+            cell(ni.re),
+            cell(ni.im),
+            cell(p.distortion.unwrap_or(f64::NAN)),
+            cell(p.rel_error.unwrap_or(f64::NAN)),
+            notes.join("; ")
+        );
+    }
+    println!("# N_p in rad/(N m), -1/N_p in N m/rad");
+}
+
+fn run_plant(cmd: PlantCmd) -> Result<(), Failure> {
+    let plant = build_plant(&cmd.model, &cmd.params)?;
+    let ws = parse_list(&cmd.w, "--w (frequencies)")?;
+    let (xs, axis) = match (&cmd.a, &cmd.torque) {
+        (Some(a), None) => (parse_list(a, "--a (amplitudes)")?, Coordinate::Amplitude),
+        (None, Some(t)) => (
+            parse_list(t, "--torque (torque amplitudes)")?,
+            Coordinate::Torque,
+        ),
+        _ => {
+            return Err(Failure::usage(
+                "give the amplitudes with --a (position, rad) or --torque (N m), one of the two",
+            ));
+        }
+    };
+    let fam = family(&cmd.out, ws.len())?;
+    let map = match axis {
+        Coordinate::Amplitude => plant_map_warm(&plant, &xs, &ws),
+        Coordinate::Torque => plant_map_torque(&plant, &xs, &ws),
+    };
+    let points = plant_points(&map);
     if cmd.out.json {
         print_json(&PlantOut {
             what: "plant",
@@ -314,78 +394,7 @@ fn run_plant(cmd: PlantCmd) -> Result<(), Failure> {
             points,
         })?;
     } else {
-        println!(
-            "# N_p(a, w) of the decoupled {}: torque T cos(w t) in, link position out",
-            describe_plant(&plant, cmd.params.joint)
-        );
-        println!(
-            "{:>13}{:>13}{:>13}{:>13}{:>13}{:>13}{:>13}{:>13}{:>13}  notes",
-            "a [rad]",
-            "w [rad/s]",
-            "T [N m]",
-            "Re N_p",
-            "Im N_p",
-            "Re -1/N_p",
-            "Im -1/N_p",
-            "distortion",
-            "rel. error"
-        );
-        for p in &points {
-            if let Some(e) = &p.error {
-                println!(
-                    "{}{}{:>13}  failed: {e}",
-                    cell(if axis == Coordinate::Amplitude {
-                        p.requested
-                    } else {
-                        f64::NAN
-                    }),
-                    cell(p.frequency),
-                    if axis == Coordinate::Torque {
-                        cell(p.requested)
-                    } else {
-                        "-".into()
-                    }
-                );
-                continue;
-            }
-            let ni = p.neg_inv_np.unwrap_or(Complex::new(f64::NAN, f64::NAN));
-            let np = p.np.unwrap_or(Complex::ZERO);
-            let mut notes = Vec::new();
-            if axis == Coordinate::Amplitude
-                && let Some(a) = p.amplitude
-                && (a / p.requested - 1.0).abs() > 0.01
-            {
-                notes.push(format!(
-                    "a = {} rad not reached: closest found",
-                    fmt_num(p.requested)
-                ));
-            }
-            if p.moving == Some(false) {
-                notes.push("link does not move (N_p = 0)".to_string());
-            }
-            if p.periodic == Some(false) {
-                notes.push("not periodic: long-window average, rel. error = spread".to_string());
-            }
-            if let Some(k) = p.impacts_per_period
-                && k > 0.0
-            {
-                notes.push(format!("{} impacts/period", fmt_num(k)));
-            }
-            println!(
-                "{}{}{}{}{}{}{}{}{}  {}",
-                cell(p.amplitude.unwrap_or(f64::NAN)),
-                cell(p.frequency),
-                cell(p.torque.unwrap_or(f64::NAN)),
-                cell(np.re),
-                cell(np.im),
-                cell(ni.re),
-                cell(ni.im),
-                cell(p.distortion.unwrap_or(f64::NAN)),
-                cell(p.rel_error.unwrap_or(f64::NAN)),
-                notes.join("; ")
-            );
-        }
-        println!("# N_p in rad/(N m), -1/N_p in N m/rad");
+        print_plant_table(&plant, cmd.params.joint, axis, &points);
     }
     if let Some(path) = &cmd.out.svg {
         let curves = charts::plant_curves(&map, fam);
