@@ -11,35 +11,8 @@ use jointdf_util::fnv1a128;
 /// Name and version written as `generationTool`.
 pub const GENERATION_TOOL: &str = concat!("jointdf fmi2-export ", env!("CARGO_PKG_VERSION"));
 
-/// SI base-unit exponents (kg, m, s, rad) of the units this project uses.
-const UNITS: &[(&str, [i32; 4])] = &[
-    ("rad", [0, 0, 0, 1]),
-    ("rad/s", [0, 0, -1, 1]),
-    ("rad/s2", [0, 0, -2, 1]),
-    ("N.m", [1, 2, -2, 0]),
-    ("N.m/rad", [1, 2, -2, -1]),
-    ("N.m.s/rad", [1, 2, -1, -1]),
-    ("N.m/(rad.s)", [1, 2, -3, -1]),
-    ("J", [1, 2, -2, 0]),
-    ("kg", [1, 0, 0, 0]),
-    ("kg.m2", [1, 2, 0, 0]),
-    ("m", [0, 1, 0, 0]),
-    ("m/s2", [0, 1, -2, 0]),
-    ("s", [0, 0, 1, 0]),
-    ("rad.s", [0, 0, 1, 1]),
-    ("1/s", [0, 0, -1, 0]),
-    ("1", [0, 0, 0, 0]),
-];
-
-/// Formats a Real the way it is written in XML: integers without a fraction, others in
-/// Rust's shortest round-trip form (`0.018`, `1e-8`).
-pub fn fmt_real(x: f64) -> String {
-    if x == x.trunc() && x.abs() < 1e15 {
-        format!("{}", x as i64)
-    } else {
-        format!("{x:?}")
-    }
-}
+pub use fmu_model::units::fmt_real;
+use fmu_model::units::{base_unit, units_used};
 
 fn start_value<M>(value: &Value<M>, model: &M) -> String {
     match value {
@@ -68,13 +41,6 @@ fn index_of<M: Model>(name: &str) -> usize {
 fn knowns<M: Model>(var: &Variable<M>) -> String {
     let names = var.depends_on.iter().chain(var.depends_on_states);
     indices(names.map(|n| index_of::<M>(n)))
-}
-
-fn units_used<M: Model>() -> Vec<&'static str> {
-    let mut units: Vec<&'static str> = M::variables().iter().filter_map(|v| v.unit).collect();
-    units.sort_unstable();
-    units.dedup();
-    units
 }
 
 type W = Writer<Vec<u8>>;
@@ -188,17 +154,10 @@ fn render<M: Model>(guid: &str) -> String {
     );
     start(&mut w, "UnitDefinitions", &[], false);
     for unit in units_used::<M>() {
-        match UNITS.iter().find(|(u, _)| *u == unit) {
-            Some((_, exps)) => {
+        match base_unit(unit) {
+            Some(exps) => {
                 start(&mut w, "Unit", &[("name", unit)], false);
-                let names = ["kg", "m", "s", "rad"];
-                let vals: Vec<(String, &str)> = exps
-                    .iter()
-                    .zip(names)
-                    .filter(|(e, _)| **e != 0)
-                    .map(|(e, n)| (e.to_string(), n))
-                    .collect();
-                let attrs: Vec<(&str, &str)> = vals.iter().map(|(e, n)| (*n, e.as_str())).collect();
+                let attrs: Vec<(&str, &str)> = exps.iter().map(|(n, e)| (*n, e.as_str())).collect();
                 start(&mut w, "BaseUnit", &attrs, true);
                 end(&mut w, "Unit");
             }

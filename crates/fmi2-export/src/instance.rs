@@ -8,45 +8,9 @@
 
 use crate::model::{Events, LOG_CATEGORIES, Model, StepOutcome};
 
-/// Status of a call, as in `fmi2Status` (without `fmi2Pending`: no asynchronous steps).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Status {
-    Ok,
-    Warning,
-    Discard,
-    Error,
-    Fatal,
-}
-
-impl Status {
-    /// The log category a message of this status goes to.
-    pub fn category(self) -> &'static str {
-        match self {
-            Status::Ok => "logEvents",
-            Status::Warning => "logStatusWarning",
-            Status::Discard => "logStatusDiscard",
-            Status::Error | Status::Fatal => "logStatusError",
-        }
-    }
-}
-
-/// A failed call: its status and the message logged for it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FmiError {
-    pub status: Status,
-    pub message: String,
-}
-
-impl FmiError {
-    pub fn error(message: impl Into<String>) -> Self {
-        Self {
-            status: Status::Error,
-            message: message.into(),
-        }
-    }
-}
-
-pub type FmiResult<T> = Result<T, FmiError>;
+/// Status of a call (`fmi2Status` without `fmi2Pending`: no asynchronous steps) and the
+/// error of a refused call: fmu-model's, the same in every FMI version.
+pub use fmu_model::status::{FmiError, FmiResult, Status};
 
 /// States of the FMI 2.0 Co-Simulation state machine (sec. 4.2.4 of the standard) and of
 /// the Model Exchange one (sec. 3.2.3: `EventMode`, `ContinuousTimeMode`). `stepInProgress`

@@ -10,13 +10,17 @@
 //! - [`layout`]: the continuous-state vector the table declares;
 //! - [`values`]: setting variables with the checks of every set function, all or nothing;
 //! - [`parameters`]: parameters set by name with those checks (`jointdf sweep`, tests);
-//! - [`state`]: the versioned, checksummed byte format of a serialized FMU state.
+//! - [`state`]: the versioned, checksummed byte format of a serialized FMU state;
+//! - [`status`]: the status of a call and the error of a refused one;
+//! - [`units`]: the SI base units of the units the tables use, the XML form of a Real.
 #![forbid(unsafe_code)]
 
 pub mod layout;
 pub mod model;
 pub mod parameters;
 pub mod state;
+pub mod status;
+pub mod units;
 pub mod values;
 
 pub use model::*;
