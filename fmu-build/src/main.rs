@@ -6,6 +6,11 @@
 //! binaries/linux64/<id>.so             the cdylib of fmus/<name>
 //! documentation/index.html             equations, variables and defaults
 //! ```
+//! and the FMI 3.0 FMU of the same model beside it, `target/fmu/fmi3/<id>.fmu`:
+//! ```text
+//! modelDescription.xml                 the FMI 3.0 one, from the same variable table
+//! binaries/x86_64-linux/<id>.so        the cdylib of fmus/<name>-fmi3
+//! ```
 //! It runs one cargo command (the FMU crates and the `fmu-md` generator, profile
 //! `fmu-release`: release without debug info, stripped), then zips. Options: `--debug`
 //! builds the dev profile instead. The archive format is in `pack.rs` (every entry
@@ -88,35 +93,53 @@ fn run() -> Result<(), String> {
         ));
     }
     for line in String::from_utf8_lossy(&out.stdout).lines() {
-        let Some((id, lib)) = line.split_once(' ') else {
+        let [id, lib, lib3] = line.split_whitespace().collect::<Vec<_>>()[..] else {
             continue;
         };
-        let so = target.join(dir).join(format!("lib{lib}.so"));
-        let dir = staging.join(id);
-        let files = vec![
+        let so = |lib: &str| target.join(dir).join(format!("lib{lib}.so"));
+        let md = staging.join(id);
+        let fmi2 = vec![
             (
                 "modelDescription.xml".to_owned(),
-                dir.join("modelDescription.xml"),
+                md.join("modelDescription.xml"),
             ),
-            (format!("binaries/linux64/{id}.so"), so),
+            (format!("binaries/linux64/{id}.so"), so(lib)),
             (
                 "documentation/index.html".to_owned(),
-                dir.join("documentation/index.html"),
+                md.join("documentation/index.html"),
             ),
         ];
-        let entries = files
-            .into_iter()
-            .map(|(name, path)| {
-                std::fs::read(&path)
-                    .map(|data| pack::Entry { name, data })
-                    .map_err(|e| format!("cannot read {}: {e}", path.display()))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        let fmu = target.join("fmu").join(format!("{id}.fmu"));
-        pack::write(&fmu, &entries)?;
-        println!("fmu-build: wrote {}", fmu.display());
+        pack_fmu(&target.join("fmu").join(format!("{id}.fmu")), fmi2)?;
+        let md3 = staging.join("fmi3").join(id);
+        let fmi3 = vec![
+            (
+                "modelDescription.xml".to_owned(),
+                md3.join("modelDescription.xml"),
+            ),
+            (format!("binaries/x86_64-linux/{id}.so"), so(lib3)),
+        ];
+        pack_fmu(&target.join("fmu/fmi3").join(format!("{id}.fmu")), fmi3)?;
     }
     let _ = std::fs::remove_dir_all(&staging);
+    Ok(())
+}
+
+/// Packs `files` (archive name, file on disk) as the FMU `fmu`.
+fn pack_fmu(fmu: &Path, files: Vec<(String, PathBuf)>) -> Result<(), String> {
+    let entries = files
+        .into_iter()
+        .map(|(name, path)| {
+            std::fs::read(&path)
+                .map(|data| pack::Entry { name, data })
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(parent) = fmu.parent() {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+    }
+    pack::write(fmu, &entries)?;
+    println!("fmu-build: wrote {}", fmu.display());
     Ok(())
 }
 

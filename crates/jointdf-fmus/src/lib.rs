@@ -1,6 +1,7 @@
 //! The jointdf models as FMUs: one variable table and one small adapter per model,
 //! from the pure physics (`jointdf-physics`) to the FMI export layer (`fmi2-export`).
-//! The `fmus/*` crates export them with `fmi2_export::export_fmu!`.
+//! The `fmus/*` crates export them with `fmi2_export::export_fmu!` (FMI 2.0) and, in
+//! `fmus/*-fmi3`, `fmi3_export::export_fmu3!` (FMI 3.0).
 #![forbid(unsafe_code)]
 
 pub mod pid;
@@ -60,11 +61,17 @@ pub struct FmuSpec {
     pub lib_name: &'static str,
     pub model_description: fn() -> String,
     pub documentation: fn() -> String,
+    /// Name of the `cdylib` target of the FMI 3.0 FMU (`fmus/<name>-fmi3`).
+    pub fmi3_lib_name: &'static str,
+    /// The FMI 3.0 modelDescription.xml, from the same variable table.
+    pub fmi3_model_description: fn() -> String,
 }
 
 macro_rules! spec {
-    ($model:ty, $lib:literal) => {
+    ($model:ty, $lib:literal, $lib3:literal) => {
         FmuSpec {
+            fmi3_lib_name: $lib3,
+            fmi3_model_description: fmi3_export::description::model_description::<$model>,
             model_identifier: <$model as fmu_model::Model>::info().model_identifier,
             lib_name: $lib,
             model_description: fmi2_export::description::model_description::<$model>,
@@ -76,8 +83,8 @@ macro_rules! spec {
 /// Every FMU the project ships.
 pub fn all() -> Vec<FmuSpec> {
     vec![
-        spec!(vsc::Vsc, "vsc"),
-        spec!(pid::PidFmu, "pid"),
-        spec!(robot2r::Robot2R, "robot2r"),
+        spec!(vsc::Vsc, "vsc", "vsc_fmi3"),
+        spec!(pid::PidFmu, "pid", "pid_fmi3"),
+        spec!(robot2r::Robot2R, "robot2r", "robot2r_fmi3"),
     ]
 }

@@ -29,6 +29,26 @@ fn committed_model_descriptions_are_current() {
     );
 }
 
+#[test]
+fn committed_fmi3_model_descriptions_are_current() {
+    let mut stale = Vec::new();
+    for fmu in jointdf_fmus::all() {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!(
+            "../../modelDescription/fmi3/{}.xml",
+            fmu.model_identifier
+        ));
+        let generated = (fmu.fmi3_model_description)();
+        if std::fs::read_to_string(&path).ok().as_deref() != Some(generated.as_str()) {
+            stale.push(path.display().to_string());
+        }
+    }
+    assert!(
+        stale.is_empty(),
+        "stale committed FMI 3.0 modelDescription(s): {stale:?}\n\
+         regenerate with: cargo run -p jointdf-fmus --bin fmu-md -- --committed"
+    );
+}
+
 fn round_trip<M: Model>() {
     let xml = fmi2_export::description::model_description::<M>();
     let md = Fmi2ModelDescription::deserialize(&xml).expect("generated XML parses");

@@ -1,9 +1,11 @@
 //! Writes every FMU's generated `modelDescription.xml` and `documentation/index.html`.
 //!
-//! `fmu-md OUTDIR`: writes `OUTDIR/<id>/modelDescription.xml` and
-//! `OUTDIR/<id>/documentation/index.html`, and prints one line `<id> <lib_name>` per FMU
-//! (read by `fmu-build`).
-//! `fmu-md --committed`: rewrites the committed copies in `modelDescription/<id>.xml`.
+//! `fmu-md OUTDIR`: writes `OUTDIR/<id>/modelDescription.xml`,
+//! `OUTDIR/<id>/documentation/index.html` and the FMI 3.0 description
+//! `OUTDIR/fmi3/<id>/modelDescription.xml`, and prints one line
+//! `<id> <lib_name> <fmi3_lib_name>` per FMU (read by `fmu-build`).
+//! `fmu-md --committed`: rewrites the committed copies in `modelDescription/<id>.xml` and
+//! `modelDescription/fmi3/<id>.xml`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -25,12 +27,19 @@ fn run() -> Result<(), String> {
         if arg == "--committed" {
             let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../modelDescription");
             write(root.join(format!("{id}.xml")), &(fmu.model_description)())?;
+            let fmi3 = (fmu.fmi3_model_description)();
+            write(root.join(format!("fmi3/{id}.xml")), &fmi3)?;
         } else {
             let dir = PathBuf::from(&arg).join(id);
             write(dir.join("modelDescription.xml"), &(fmu.model_description)())?;
             write(dir.join("documentation/index.html"), &(fmu.documentation)())?;
+            let dir3 = PathBuf::from(&arg).join("fmi3").join(id);
+            write(
+                dir3.join("modelDescription.xml"),
+                &(fmu.fmi3_model_description)(),
+            )?;
         }
-        println!("{id} {}", fmu.lib_name);
+        println!("{id} {} {}", fmu.lib_name, fmu.fmi3_lib_name);
     }
     Ok(())
 }

@@ -1,0 +1,74 @@
+//! A saved FMU state ([`Snapshot`]), its bytes in `fmu_model::state`'s format (the
+//! instantiation token in place of the GUID), and the checks of one decoded from bytes.
+
+use super::Phase::{self, *};
+use super::{Interface, Model};
+
+/// A saved FMU state: everything that determines the future of the instance.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Snapshot<M> {
+    pub interface: Interface,
+    pub phase: Phase,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub last_successful_time: f64,
+    pub model: M,
+}
+
+impl<M: Model> Snapshot<M> {
+    /// Encodes the snapshot for the instantiation token `token`.
+    pub fn encode(&self, token: &str) -> Result<Vec<u8>, String> {
+        fmu_model::state::encode::<M, _>(self, token)
+    }
+
+    /// Decodes a blob made by [`encode`](Self::encode) with the same token, checked.
+    pub fn decode(bytes: &[u8], token: &str) -> Result<Self, String> {
+        fmu_model::state::decode::<M, Self>(bytes, token, Self::validate)
+    }
+
+    /// What an instance can never be in: a phase of the other interface, times not
+    /// finite or out of order, a settable variable not finite or out of its range, what
+    /// the model refuses ([`Model::validate_restored`]).
+    pub fn validate(&self) -> Result<(), String> {
+        let foreign = match self.interface {
+            Interface::CoSimulation => matches!(self.phase, EventMode | ContinuousTimeMode),
+            Interface::ModelExchange => self.phase == StepMode,
+        };
+        if self.interface == Interface::ModelExchange && M::model_exchange().is_none() {
+            return Err("a Model Exchange state of a Co-Simulation-only FMU".into());
+        }
+        if foreign {
+            return Err(format!(
+                "phase {:?} does not exist in {}",
+                self.phase,
+                self.interface.name()
+            ));
+        }
+        let (t, t0, last) = (self.time, self.start_time, self.last_successful_time);
+        if !(t.is_finite() && t0.is_finite() && last.is_finite()) {
+            return Err(format!(
+                "time = {t}, startTime = {t0}, lastSuccessfulTime = {last} must be finite"
+            ));
+        }
+        if !(t0 <= t && last <= t) {
+            return Err(format!(
+                "time = {t} is before startTime = {t0} or lastSuccessfulTime = {last}"
+            ));
+        }
+        if matches!(self.phase, Instantiated | InitializationMode) && t != t0 {
+            return Err(format!(
+                "time = {t} differs from startTime = {t0} before initialization"
+            ));
+        }
+        if let Some(stop) = self.stop_time
+            && self.interface == Interface::CoSimulation
+            && !(stop.is_finite() && t <= stop + 1e-9 * (1.0 + stop.abs()))
+        {
+            return Err(format!("time = {t} is after stopTime = {stop}"));
+        }
+        fmu_model::values::check_settable_values(&self.model)?;
+        let initialized = self.phase.initialized() || self.phase == Terminated;
+        self.model.validate_restored(initialized)
+    }
+}

@@ -1,0 +1,3 @@
+//! The VSC FMU in FMI 3.0: the C ABI of `jointdf_fmus::vsc::Vsc`.
+
+fmi3_export::export_fmu3!(jointdf_fmus::vsc::Vsc);
