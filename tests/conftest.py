@@ -3,6 +3,8 @@
 - `FMU_DIR`: $JOINTDF_FMU_DIR, else where fmu-build writes them: $CARGO_TARGET_DIR/fmu
   (relative to the repository root unless absolute), else <repo>/target/fmu; an empty
   variable counts as unset. `FMU_PATHS`: Robot2R.fmu, VSC.fmu and PID.fmu in it.
+- `FMI3_DIR`, `FMI3_PATHS`: the FMI 3.0 FMUs fmu-build writes beside them (FMU_DIR/fmi3),
+  and `require_fmi3_fmus()`, the same skip-or-fail for them (tests/test_fmi3_*.py).
 - `require_fmus()`, called at the top of a test module that needs the FMUs, before it
   imports what loads them: if one is missing the module is skipped, unless the
   environment variable CI is set (and not 0/false/no): then it is a failure.
@@ -54,6 +56,10 @@ FMU_DIR = fmu_dir()
 FMU_PATHS = {name: FMU_DIR / f"{name}.fmu" for name in FMU_NAMES}
 
 
+FMI3_DIR = FMU_DIR / "fmi3"
+FMI3_PATHS = {name: FMI3_DIR / f"{name}.fmu" for name in FMU_NAMES}
+
+
 def under_ci() -> bool:
     """CI is set to something other than empty, 0, false or no."""
     return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
@@ -65,6 +71,18 @@ def require_fmus() -> None:
     if not missing:
         return
     reason = f"FMU file(s) missing: {', '.join(missing)}; {BUILD_HINT}"
+    if under_ci():
+        pytest.fail(f"{reason} [CI is set: a missing FMU is a failure]", pytrace=False)
+    pytest.skip(reason, allow_module_level=True)
+
+
+def require_fmi3_fmus() -> None:
+    """Skips the calling module when an FMI 2.0 or FMI 3.0 FMU is missing (fails it under CI)."""
+    require_fmus()
+    missing = [str(p) for p in FMI3_PATHS.values() if not p.is_file()]
+    if not missing:
+        return
+    reason = f"FMI 3.0 FMU file(s) missing: {', '.join(missing)}; {BUILD_HINT}"
     if under_ci():
         pytest.fail(f"{reason} [CI is set: a missing FMU is a failure]", pytrace=False)
     pytest.skip(reason, allow_module_level=True)
