@@ -141,3 +141,49 @@ pub fn decode<M: Model, S: DeserializeOwned>(
     validate(&snapshot).map_err(|m| format!("corrupt FMU state: {m}"))?;
     Ok(snapshot)
 }
+
+/// The times of a saved state, as every layer's snapshot holds them.
+pub struct SavedTimes {
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub last_successful_time: f64,
+}
+
+/// The checks every layer makes of a snapshot decoded from bytes, after its own of the
+/// phase and interface: times finite and in order (`before_initialization`: the time
+/// still the start time; `check_stop`: not after stopTime, Co-Simulation), every
+/// settable variable finite and in its declared range, and the model's own
+/// ([`Model::validate_restored`], `initialized`: saved after initialization ended).
+pub fn check_restored<M: Model>(
+    model: &M,
+    t: &SavedTimes,
+    before_initialization: bool,
+    check_stop: bool,
+    initialized: bool,
+) -> Result<(), String> {
+    let (time, t0, last) = (t.time, t.start_time, t.last_successful_time);
+    if !(time.is_finite() && t0.is_finite() && last.is_finite()) {
+        return Err(format!(
+            "time = {time}, startTime = {t0}, lastSuccessfulTime = {last} must be finite"
+        ));
+    }
+    if !(t0 <= time && last <= time) {
+        return Err(format!(
+            "time = {time} is before startTime = {t0} or lastSuccessfulTime = {last}"
+        ));
+    }
+    if before_initialization && time != t0 {
+        return Err(format!(
+            "time = {time} differs from startTime = {t0} before initialization"
+        ));
+    }
+    if let Some(stop) = t.stop_time
+        && check_stop
+        && !(stop.is_finite() && time <= stop + 1e-9 * (1.0 + stop.abs()))
+    {
+        return Err(format!("time = {time} is after stopTime = {stop}"));
+    }
+    crate::values::check_settable_values(model)?;
+    model.validate_restored(initialized)
+}

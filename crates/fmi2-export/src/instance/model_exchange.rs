@@ -9,22 +9,8 @@ use super::{CAT_EVENTS, FmiError, FmiResult, Instance, Interface, Phase, Status,
 use crate::model::{EventUpdate, Events, Model, ModelExchangeInfo};
 pub use fmu_model::layout::state_layout;
 
-/// `M`'s Model Exchange declaration, checked against its variable table: the number of
-/// states is that of the derivatives of the table. What fmi2Instantiate checks before it
-/// creates a Model Exchange instance.
-pub fn check_model_exchange<M: Model>() -> Result<&'static ModelExchangeInfo, String> {
-    let info =
-        M::model_exchange().ok_or_else(|| "this FMU provides Co-Simulation only".to_owned())?;
-    let n = state_layout::<M>()?.len();
-    if n != info.number_of_states {
-        return Err(format!(
-            "internal error: the model declares {} continuous states, its variable table has \
-             {n} derivatives",
-            info.number_of_states
-        ));
-    }
-    Ok(info)
-}
+/// `M`'s Model Exchange declaration checked against its table (fmu-model's).
+pub use fmu_model::layout::check_model_exchange;
 
 /// The Model Exchange declaration of an instance that exists (fmi2Instantiate checked it).
 fn info<M: Model>() -> &'static ModelExchangeInfo {

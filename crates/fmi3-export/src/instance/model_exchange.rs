@@ -6,24 +6,10 @@
 
 use super::Phase::*;
 use super::{CAT_EVENTS, FmiError, FmiResult, Instance, Interface, Phase, Status, allowed};
-use fmu_model::layout::state_layout;
-use fmu_model::model::{EventUpdate, Events, Model, ModelExchangeInfo};
+use fmu_model::model::{EventUpdate, Events, Model};
 
-/// `M`'s Model Exchange declaration, checked against its table (the number of states
-/// is that of the derivatives): what fmi3InstantiateModelExchange checks.
-pub fn check_model_exchange<M: Model>() -> Result<&'static ModelExchangeInfo, String> {
-    let info =
-        M::model_exchange().ok_or_else(|| "this FMU provides Co-Simulation only".to_owned())?;
-    let n = state_layout::<M>()?.len();
-    if n != info.number_of_states {
-        return Err(format!(
-            "internal error: the model declares {} continuous states, its variable table has \
-             {n} derivatives",
-            info.number_of_states
-        ));
-    }
-    Ok(info)
-}
+/// `M`'s Model Exchange declaration checked against its table (fmu-model's).
+pub use fmu_model::layout::check_model_exchange;
 
 /// The number of continuous states of `M` (0 without Model Exchange).
 pub fn states<M: Model>() -> usize {

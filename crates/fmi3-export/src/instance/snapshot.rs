@@ -45,30 +45,19 @@ impl<M: Model> Snapshot<M> {
                 self.interface.name()
             ));
         }
-        let (t, t0, last) = (self.time, self.start_time, self.last_successful_time);
-        if !(t.is_finite() && t0.is_finite() && last.is_finite()) {
-            return Err(format!(
-                "time = {t}, startTime = {t0}, lastSuccessfulTime = {last} must be finite"
-            ));
-        }
-        if !(t0 <= t && last <= t) {
-            return Err(format!(
-                "time = {t} is before startTime = {t0} or lastSuccessfulTime = {last}"
-            ));
-        }
-        if matches!(self.phase, Instantiated | InitializationMode) && t != t0 {
-            return Err(format!(
-                "time = {t} differs from startTime = {t0} before initialization"
-            ));
-        }
-        if let Some(stop) = self.stop_time
-            && self.interface == Interface::CoSimulation
-            && !(stop.is_finite() && t <= stop + 1e-9 * (1.0 + stop.abs()))
-        {
-            return Err(format!("time = {t} is after stopTime = {stop}"));
-        }
-        fmu_model::values::check_settable_values(&self.model)?;
-        let initialized = self.phase.initialized() || self.phase == Terminated;
-        self.model.validate_restored(initialized)
+        let times = fmu_model::state::SavedTimes {
+            time: self.time,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            last_successful_time: self.last_successful_time,
+        };
+        // (Model Exchange: an integrator may evaluate past stopTime, see set_time.)
+        fmu_model::state::check_restored(
+            &self.model,
+            &times,
+            matches!(self.phase, Instantiated | InitializationMode),
+            self.interface == Interface::CoSimulation,
+            self.phase.initialized() || self.phase == Terminated,
+        )
     }
 }
