@@ -371,36 +371,7 @@ impl<M: Model> Instance<M> {
 
     pub fn do_step(&mut self, t: f64, h: f64) -> FmiResult<Status> {
         self.require_cs("fmi2DoStep", allowed::DO_STEP)?;
-        if !(h.is_finite() && h > 0.0) {
-            return Err(FmiError::error(format!(
-                "fmi2DoStep: communicationStepSize = {h} must be finite and > 0"
-            )));
-        }
-        let tolerance = 1e-9 * (1.0 + self.time.abs());
-        if !(t.is_finite() && (t - self.time).abs() <= tolerance) {
-            return Err(FmiError::error(format!(
-                "fmi2DoStep: currentCommunicationPoint = {t} differs from the instance's time {}",
-                self.time
-            )));
-        }
-        let t_end = t + h;
-        // A step too small for the resolution of t (t + h == t), or one from a point
-        // accepted just before the instance's time that ends before it, would not move the
-        // instance forward (or move it back): refuse it.
-        if t_end <= self.time {
-            return Err(FmiError::error(format!(
-                "fmi2DoStep: the step from {t} by {h} ends at {t_end}, not after the instance's \
-                 time {}: communicationStepSize is below the resolution of the time",
-                self.time
-            )));
-        }
-        if let Some(stop) = self.stop_time
-            && t_end > stop + 1e-9 * (1.0 + stop.abs())
-        {
-            return Err(FmiError::error(format!(
-                "fmi2DoStep: the step would end at {t_end}, after stopTime = {stop}"
-            )));
-        }
+        let t_end = fmu_model::step::check_step("fmi2DoStep", t, h, self.time, self.stop_time)?;
         let mut events = Events {
             messages: Vec::new(),
             enabled: self.log_on[CAT_EVENTS],

@@ -330,7 +330,7 @@ impl<M: Model> Instance<M> {
     pub fn do_step(&mut self, t: f64, h: f64) -> FmiResult<(Status, f64)> {
         const F: &str = "fmi3DoStep";
         self.require_for(F, Interface::CoSimulation, allowed::DO_STEP)?;
-        let t_end = self.check_step(t, h)?;
+        let t_end = fmu_model::step::check_step(F, t, h, self.time, self.stop_time)?;
         let mut events = Events {
             messages: Vec::new(),
             enabled: self.log_on[CAT_EVENTS],
@@ -364,39 +364,6 @@ impl<M: Model> Instance<M> {
                 )))
             }
         }
-    }
-
-    /// The checks of a step's arguments (as fmi2-export's): the end of the step.
-    fn check_step(&self, t: f64, h: f64) -> FmiResult<f64> {
-        const F: &str = "fmi3DoStep";
-        if !(h.is_finite() && h > 0.0) {
-            return Err(FmiError::error(format!(
-                "{F}: communicationStepSize = {h} must be finite and > 0"
-            )));
-        }
-        let tolerance = 1e-9 * (1.0 + self.time.abs());
-        if !(t.is_finite() && (t - self.time).abs() <= tolerance) {
-            return Err(FmiError::error(format!(
-                "{F}: currentCommunicationPoint = {t} differs from the instance's time {}",
-                self.time
-            )));
-        }
-        let t_end = t + h;
-        if t_end <= self.time {
-            return Err(FmiError::error(format!(
-                "{F}: the step from {t} by {h} ends at {t_end}, not after the instance's time \
-                 {}: communicationStepSize is below the resolution of the time",
-                self.time
-            )));
-        }
-        if let Some(stop) = self.stop_time
-            && t_end > stop + 1e-9 * (1.0 + stop.abs())
-        {
-            return Err(FmiError::error(format!(
-                "{F}: the step would end at {t_end}, after stopTime = {stop}"
-            )));
-        }
-        Ok(t_end)
     }
 
     pub fn snapshot(&self) -> FmiResult<Snapshot<M>> {

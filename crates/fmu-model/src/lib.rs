@@ -12,6 +12,7 @@
 //! - [`parameters`]: parameters set by name with those checks (`jointdf sweep`, tests);
 //! - [`state`]: the versioned, checksummed byte format of a serialized FMU state;
 //! - [`status`]: the status of a call and the error of a refused one;
+//! - [`step`]: the checks of a Co-Simulation step's arguments;
 //! - [`units`]: the SI base units of the units the tables use, the XML form of a Real.
 #![forbid(unsafe_code)]
 
@@ -20,6 +21,7 @@ pub mod model;
 pub mod parameters;
 pub mod state;
 pub mod status;
+pub mod step;
 pub mod units;
 pub mod values;
 
