@@ -1,6 +1,7 @@
 """The FMI 3.0 FMUs (target/fmu/fmi3/*.fmu): fmpy's validate_fmu (`fmpy validate`: the XML
 schema, variable names, the ModelStructure, start values, causality/variability,
-units) reports no problem; each declares Model Exchange and Co-Simulation with the
+units) reports no problem, nor does fmutool's -check (conformity and semantics against
+FMI 3.0); each declares Model Exchange and Co-Simulation with the
 modelIdentifier of its FMI 2.0 twin, the same variables with the same value references,
 units and start values, and an instantiation token that is not the FMI 2.0 GUID.
 
@@ -8,6 +9,11 @@ Skipped (failed under CI) when the FMUs are missing.
 """
 
 from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -51,3 +57,17 @@ def test_same_table_as_the_fmi2_fmu(name):
     assert md3.numberOfContinuousStates == md2.numberOfContinuousStates
     assert [u.variable.name for u in md3.outputs] == [u.variable.name for u in md2.outputs]
     assert [u.variable.name for u in md3.derivatives] == [u.variable.name for u in md2.derivatives]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_fmutool_check(name):
+    """fmu-manipulation-toolbox's conformity and semantic checks against FMI 3.0."""
+    fmutool = Path(sys.executable).parent / "fmutool"
+    if not fmutool.exists():
+        fmutool = shutil.which("fmutool")
+    assert fmutool, "fmutool (fmu-manipulation-toolbox) is not installed in this environment"
+    out = subprocess.run([str(fmutool), "-input", str(FMI3_PATHS[name]), "-check"],
+                         capture_output=True, text=True)
+    text = out.stdout + out.stderr
+    assert out.returncode == 0, text
+    assert "compliant with FMI-3.0" in text and "No semantic error" in text, text
