@@ -301,7 +301,12 @@ impl<M: Model> Instance<M> {
     /// A copy of the model as fmi3ExitInitializationMode leaves it: [`Model::initialize`],
     /// and for Model Exchange [`Model::enter_model_exchange`].
     fn initialized_model(&self) -> Result<M, String> {
-        let mut model = self.model.clone();
+        self.initialized_from(self.model.clone())
+    }
+
+    /// `model` (a copy of this instance's, changed) as fmi3ExitInitializationMode would
+    /// leave it.
+    fn initialized_from(&self, mut model: M) -> Result<M, String> {
         model.initialize(self.start_time)?;
         if self.interface == Interface::ModelExchange {
             model.enter_model_exchange()?;

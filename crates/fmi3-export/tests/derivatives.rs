@@ -217,3 +217,71 @@ fn the_adjoint_is_the_transposed_directional_derivative() {
         check_adjoint::<Robot2R>(&[("tau1", 1.0), ("tau2", -0.5)]);
     }
 }
+
+/// The instance in initialization mode (Co-Simulation: the derivatives are offered in
+/// both interfaces) with these inputs.
+unsafe fn in_initialization<M: Model>(inputs: &[(&str, f64)]) -> fmi3Instance {
+    let token = CString::new(fmi3_export::description::instantiation_token::<M>()).unwrap();
+    let null = std::ptr::null_mut();
+    unsafe {
+        let c = abi::instantiate_co_simulation::<M>(
+            c"i".as_ptr(),
+            token.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            null,
+            None,
+            None,
+        );
+        for (name, x) in inputs {
+            assert_eq!(abi::set_float64::<M>(c, &vr::<M>(name), 1, x, 1), fmi3OK);
+        }
+        assert_eq!(
+            abi::enter_initialization_mode::<M>(c, false, 0.0, 0.0, false, 0.0),
+            fmi3OK
+        );
+        c
+    }
+}
+
+#[test]
+fn in_initialization_mode_the_parameters_are_knowns() {
+    unsafe {
+        let c = in_initialization::<PidFmu>(&[("q_ref", 0.003), ("q", 0.001)]);
+        let (tau, kp) = (vr::<PidFmu>("tau"), vr::<PidFmu>("Kp"));
+        let mut d = f64::NAN;
+        let call = |known: u32, seed: f64, d: &mut f64| {
+            abi::derivative::<PidFmu>(c, false, &tau, 1, &known, 1, &seed, 1, d, 1)
+        };
+        assert_eq!(call(kp, 1.0, &mut d), fmi3OK);
+        let p = values::<PidFmu>(c, &[kp])[0];
+        let h = 1e-6 * (1.0 + p.abs());
+        let at = |x: f64| {
+            assert_eq!(abi::set_float64::<PidFmu>(c, &kp, 1, &x, 1), fmi3OK);
+            values::<PidFmu>(c, &[tau])[0]
+        };
+        let fd = (at(p + h) - at(p - h)) / (2.0 * h);
+        at(p);
+        assert!((d - fd).abs() <= 1e-6 * (1.0 + fd.abs()), "{d} vs {fd}");
+        assert!(d != 0.0);
+        // The adjoint of the same column, with a seed of 2.
+        let mut a = f64::NAN;
+        let s = abi::derivative::<PidFmu>(c, true, &tau, 1, &kp, 1, &2.0, 1, &mut a, 1);
+        assert_eq!(s, fmi3OK);
+        assert!(
+            (a - 2.0 * d).abs() <= 1e-12 * (1.0 + a.abs()),
+            "{a} vs 2 {d}"
+        );
+        // After initialization a parameter is no known (unless its seed is 0).
+        assert_eq!(abi::exit_initialization_mode::<PidFmu>(c), fmi3OK);
+        assert_eq!(call(kp, 1.0, &mut d), fmi3Error);
+        assert_eq!(call(kp, 0.0, &mut d), fmi3OK);
+        assert_eq!(d, 0.0);
+        abi::free_instance::<PidFmu>(c);
+    }
+}

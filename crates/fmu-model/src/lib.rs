@@ -10,6 +10,7 @@
 //! - [`layout`]: the continuous-state vector the table declares;
 //! - [`values`]: setting variables with the checks of every set function, all or nothing;
 //! - [`parameters`]: parameters set by name with those checks (`jointdf sweep`, tests);
+//! - [`sensitivity`]: derivatives with respect to a parameter, by finite differences;
 //! - [`state`]: the versioned, checksummed byte format of a serialized FMU state;
 //! - [`status`]: the status of a call and the error of a refused one;
 //! - [`step`]: the checks of a Co-Simulation step's arguments;
@@ -19,6 +20,7 @@
 pub mod layout;
 pub mod model;
 pub mod parameters;
+pub mod sensitivity;
 pub mod state;
 pub mod status;
 pub mod step;

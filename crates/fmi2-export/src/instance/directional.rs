@@ -15,15 +15,7 @@
 use super::Phase::InitializationMode;
 use super::model_exchange::{check_finite, check_len, state_layout};
 use super::{FmiError, FmiResult, Instance, allowed};
-use crate::model::{Causality, Model, Value, Variable};
-
-/// The relative step of the central difference: the cube root of the machine epsilon,
-/// which balances truncation (`step^2`) against rounding (`eps / step`): a relative error
-/// of about 1e-10 on a smooth unknown.
-pub const CENTRAL_STEP: f64 = 6.055_454_452_393_343e-6;
-/// The relative step of a one-sided difference, where the parameter's range ends within
-/// a central step: the square root of the machine epsilon (error about 1e-8).
-pub const ONE_SIDED_STEP: f64 = 1.490_116_119_384_765_6e-8;
+use crate::model::{Causality, Model, Value};
 
 /// What a known of a request is.
 #[derive(Clone, Copy, PartialEq)]
@@ -137,67 +129,12 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// d unknowns / d parameter `vr` in Initialization Mode: the initialized model with the
-    /// parameter moved by `+-CENTRAL_STEP max(|p|, 1)`, central difference; one-sided (by
-    /// `ONE_SIDED_STEP`) where the declared range or the model's checks refuse a side.
+    /// d unknowns / d parameter `vr` in Initialization Mode (fmu-model's central
+    /// differences of the initialized model).
     fn parameter_column(&self, f: &str, vr: u32, unknowns: &[u32]) -> FmiResult<Vec<f64>> {
-        let var = &M::variables()[vr as usize];
-        let Value::Real(access) = &var.value else {
-            unreachable!("known_roles gives Role::Parameter to Reals only");
-        };
-        let p = (access.get)(&self.model);
-        let scale = p.abs().max(1.0);
-        let fail = |why: String| {
-            FmiError::error(format!(
-                "{f}: d/d \"{}\" (value reference {vr}) at {p}: {why}",
-                var.name
-            ))
-        };
-        let at = |x: f64| -> Result<Vec<f64>, String> {
-            if var.min.is_some_and(|lo| x < lo) || var.max.is_some_and(|hi| x > hi) {
-                return Err(format!("{x} is outside the declared range"));
-            }
-            self.unknowns_at(var, x, unknowns)
-        };
-        let h = CENTRAL_STEP * scale;
-        match (at(p + h), at(p - h)) {
-            (Ok(up), Ok(down)) => Ok(difference(&up, &down, 2.0 * h)),
-            (up, down) => {
-                let h = ONE_SIDED_STEP * scale;
-                let centre = at(p).map_err(&fail)?;
-                match (up.and(at(p + h)), down.and(at(p - h))) {
-                    (Ok(up), _) => Ok(difference(&up, &centre, h)),
-                    (_, Ok(down)) => Ok(difference(&centre, &down, h)),
-                    (Err(e), _) => Err(fail(format!("no side can be evaluated: {e}"))),
-                }
-            }
-        }
+        fmu_model::sensitivity::parameter_column(&self.model, vr, unknowns, |m| {
+            self.initialized_from(m)
+        })
+        .map_err(|m| FmiError::error(format!("{f}: {m}")))
     }
-
-    /// The unknowns of the model initialized with parameter `var` set to `x`.
-    fn unknowns_at(&self, var: &Variable<M>, x: f64, unknowns: &[u32]) -> Result<Vec<f64>, String> {
-        let Value::Real(access) = &var.value else {
-            unreachable!("a Real parameter");
-        };
-        let set = access.set.ok_or("the parameter has no setter")?;
-        let mut base = self.model.clone();
-        set(&mut base, x);
-        let mut m = self.initialized_from(base)?;
-        m.update_outputs();
-        let vars = M::variables();
-        let mut out = Vec::with_capacity(unknowns.len());
-        for &u in unknowns {
-            let value = match &vars[u as usize].value {
-                Value::Real(a) => (a.get)(&m),
-                _ => unreachable!("check_unknown admits Reals only"),
-            };
-            out.push(value);
-        }
-        Ok(out)
-    }
-}
-
-/// `(a - b) / width`, element by element.
-fn difference(a: &[f64], b: &[f64], width: f64) -> Vec<f64> {
-    a.iter().zip(b).map(|(x, y)| (x - y) / width).collect()
 }

@@ -1,11 +1,12 @@
 //! fmi3GetDirectionalDerivative and fmi3GetAdjointDerivative (FMI 3.0 sec. 2.2.11), both
 //! interfaces, from the model's partial derivatives ([`Model::directional_derivative`]).
-//! Knowns: the Float64 continuous states and inputs (a parameter, or any other
-//! variable, with seed 0 contributes nothing and is accepted; with another seed it is
-//! refused: FMI 3.0 lets an FMU offer fewer knowns than the dependencies list only in
-//! initialization, and these FMUs compute no parameter sensitivities). Unknowns: the
-//! Float64 outputs and derivatives, and in initialization mode the states. The adjoint
-//! is the transposed product, one directional derivative per known.
+//! Knowns: the Float64 continuous states and inputs, and in initialization mode the
+//! Float64 parameters (the initial unknowns depend on them), differentiated by central
+//! differences of the initialized model (fmu-model's `sensitivity`, as FMI 2.0's layer);
+//! a state, input or parameter with seed 0 in a directional derivative contributes
+//! nothing, whatever its type and the mode. Unknowns: the Float64 outputs and
+//! derivatives, and in initialization mode the states. The adjoint is the transposed
+//! product, one column per known.
 
 use super::Phase::InitializationMode;
 use super::model_exchange::{check_finite, check_len};
@@ -13,8 +14,19 @@ use super::{FmiError, FmiResult, Instance, allowed};
 use fmu_model::layout::state_layout;
 use fmu_model::model::{Causality, Model, Value};
 
+/// What a known of a request is.
+#[derive(Clone, Copy, PartialEq)]
+enum Role {
+    /// A Float64 state or input: the model's partial derivatives.
+    Model,
+    /// A Float64 parameter in initialization mode: by differences.
+    Parameter,
+    /// A state, input or parameter with seed 0 that is none of the above: nothing.
+    Ignored,
+}
+
 impl<M: Model> Instance<M> {
-    /// The checks of both calls; the knowns whose seed the model must see (`true`).
+    /// The checks of both calls; the role of each known.
     fn check_derivative_call(
         &self,
         f: &str,
@@ -22,7 +34,7 @@ impl<M: Model> Instance<M> {
         knowns: &[u32],
         seed: &[f64],
         known_seeds: bool,
-    ) -> FmiResult<Vec<bool>> {
+    ) -> FmiResult<Vec<Role>> {
         if !M::model_exchange().is_some_and(|i| i.provides_directional_derivative) {
             return Err(FmiError::error(format!(
                 "{f} is not supported by this FMU: providesDirectionalDerivatives is false"
@@ -33,25 +45,32 @@ impl<M: Model> Instance<M> {
         let layout = state_layout::<M>().map_err(|m| FmiError::error(format!("{f}: {m}")))?;
         let is_state = |vr: u32| layout.iter().any(|&(s, _)| s == vr);
         let vars = M::variables();
-        let mut active = Vec::with_capacity(knowns.len());
+        let init = self.phase == InitializationMode;
+        let mut roles = Vec::with_capacity(knowns.len());
         for (j, &vr) in knowns.iter().enumerate() {
             let Some(var) = vars.get(vr as usize) else {
                 return Err(self.bad_reference(f, vr, "Float64"));
             };
             let real = matches!(var.value, Value::Real(_));
-            let model_known = real && (var.causality == Causality::Input || is_state(vr));
+            let state_or_input = var.causality == Causality::Input || is_state(vr);
+            let parameter = var.causality == Causality::Parameter;
             // A zero seed of a directional derivative: the column is not wanted.
             let zero = known_seeds && seed[j] == 0.0;
-            if !model_known && !zero {
+            let role = if real && state_or_input {
+                Role::Model
+            } else if real && parameter && init {
+                Role::Parameter
+            } else if zero && (state_or_input || parameter) {
+                Role::Ignored
+            } else {
                 return Err(FmiError::error(format!(
                     "{f}: \"{}\" (value reference {vr}) cannot be a known: knowns are Float64 \
-                     continuous states or inputs",
+                     continuous states or inputs, and in initialization mode Float64 parameters",
                     var.name
                 )));
-            }
-            active.push(model_known);
+            };
+            roles.push(role);
         }
-        let init = self.phase == InitializationMode;
         for &vr in unknowns {
             let var = vars
                 .get(vr as usize)
@@ -68,7 +87,15 @@ impl<M: Model> Instance<M> {
                 )));
             }
         }
-        Ok(active)
+        Ok(roles)
+    }
+
+    /// d unknowns / d parameter `vr` in initialization mode.
+    fn parameter_column(&self, f: &str, vr: u32, unknowns: &[u32]) -> FmiResult<Vec<f64>> {
+        fmu_model::sensitivity::parameter_column(&self.model, vr, unknowns, |m| {
+            self.initialized_from(m)
+        })
+        .map_err(|m| FmiError::error(format!("{f}: {m}")))
     }
 
     /// fmi3GetDirectionalDerivative: `sensitivity[i] = sum_j d unknown_i / d known_j
@@ -83,21 +110,33 @@ impl<M: Model> Instance<M> {
         const F: &str = "fmi3GetDirectionalDerivative";
         check_len(F, "seed", seed.len(), knowns.len())?;
         check_len(F, "sensitivity", sensitivity.len(), unknowns.len())?;
-        let active = self.check_derivative_call(F, unknowns, knowns, seed, true)?;
+        let roles = self.check_derivative_call(F, unknowns, knowns, seed, true)?;
         let (mk, ms): (Vec<u32>, Vec<f64>) = knowns
             .iter()
             .zip(seed)
-            .zip(&active)
-            .filter(|(_, a)| **a)
+            .zip(&roles)
+            .filter(|(_, r)| **r == Role::Model)
             .map(|((&k, &s), _)| (k, s))
             .unzip();
-        sensitivity.fill(0.0);
+        let mut out = vec![0.0; unknowns.len()];
         if !mk.is_empty() {
             self.on_current_model(F, |m| {
-                m.directional_derivative(unknowns, &mk, &ms, sensitivity)
+                m.directional_derivative(unknowns, &mk, &ms, &mut out)
             })?;
         }
-        check_finite(F, "sensitivity", sensitivity)
+        for (j, _) in roles
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| **r == Role::Parameter)
+        {
+            let column = self.parameter_column(F, knowns[j], unknowns)?;
+            for (o, d) in out.iter_mut().zip(column) {
+                *o += seed[j] * d;
+            }
+        }
+        check_finite(F, "sensitivity", &out)?;
+        sensitivity.copy_from_slice(&out);
+        Ok(())
     }
 
     /// fmi3GetAdjointDerivative: `sensitivity[j] = sum_i seed[i] d unknown_i / d
@@ -112,14 +151,18 @@ impl<M: Model> Instance<M> {
         const F: &str = "fmi3GetAdjointDerivative";
         check_len(F, "seed", seed.len(), unknowns.len())?;
         check_len(F, "sensitivity", sensitivity.len(), knowns.len())?;
-        self.check_derivative_call(F, unknowns, knowns, seed, false)?;
-        let mut column = vec![0.0; unknowns.len()];
+        let roles = self.check_derivative_call(F, unknowns, knowns, seed, false)?;
         let mut out = vec![0.0; knowns.len()];
         for (j, &k) in knowns.iter().enumerate() {
-            column.fill(0.0);
-            self.on_current_model(F, |m| {
-                m.directional_derivative(unknowns, &[k], &[1.0], &mut column)
-            })?;
+            let column = if roles[j] == Role::Parameter {
+                self.parameter_column(F, k, unknowns)?
+            } else {
+                let mut column = vec![0.0; unknowns.len()];
+                self.on_current_model(F, |m| {
+                    m.directional_derivative(unknowns, &[k], &[1.0], &mut column)
+                })?;
+                column
+            };
             out[j] = column.iter().zip(seed).map(|(c, s)| c * s).sum();
         }
         check_finite(F, "sensitivity", &out)?;
