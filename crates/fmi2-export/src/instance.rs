@@ -8,45 +8,9 @@
 
 use crate::model::{Events, LOG_CATEGORIES, Model, StepOutcome};
 
-/// Status of a call, as in `fmi2Status` (without `fmi2Pending`: no asynchronous steps).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Status {
-    Ok,
-    Warning,
-    Discard,
-    Error,
-    Fatal,
-}
-
-impl Status {
-    /// The log category a message of this status goes to.
-    pub fn category(self) -> &'static str {
-        match self {
-            Status::Ok => "logEvents",
-            Status::Warning => "logStatusWarning",
-            Status::Discard => "logStatusDiscard",
-            Status::Error | Status::Fatal => "logStatusError",
-        }
-    }
-}
-
-/// A failed call: its status and the message logged for it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FmiError {
-    pub status: Status,
-    pub message: String,
-}
-
-impl FmiError {
-    pub fn error(message: impl Into<String>) -> Self {
-        Self {
-            status: Status::Error,
-            message: message.into(),
-        }
-    }
-}
-
-pub type FmiResult<T> = Result<T, FmiError>;
+/// Status of a call (`fmi2Status` without `fmi2Pending`: no asynchronous steps) and the
+/// error of a refused call: fmu-model's, the same in every FMI version.
+pub use fmu_model::status::{FmiError, FmiResult, Status};
 
 /// States of the FMI 2.0 Co-Simulation state machine (sec. 4.2.4 of the standard) and of
 /// the Model Exchange one (sec. 3.2.3: `EventMode`, `ContinuousTimeMode`). `stepInProgress`
@@ -407,36 +371,7 @@ impl<M: Model> Instance<M> {
 
     pub fn do_step(&mut self, t: f64, h: f64) -> FmiResult<Status> {
         self.require_cs("fmi2DoStep", allowed::DO_STEP)?;
-        if !(h.is_finite() && h > 0.0) {
-            return Err(FmiError::error(format!(
-                "fmi2DoStep: communicationStepSize = {h} must be finite and > 0"
-            )));
-        }
-        let tolerance = 1e-9 * (1.0 + self.time.abs());
-        if !(t.is_finite() && (t - self.time).abs() <= tolerance) {
-            return Err(FmiError::error(format!(
-                "fmi2DoStep: currentCommunicationPoint = {t} differs from the instance's time {}",
-                self.time
-            )));
-        }
-        let t_end = t + h;
-        // A step too small for the resolution of t (t + h == t), or one from a point
-        // accepted just before the instance's time that ends before it, would not move the
-        // instance forward (or move it back): refuse it.
-        if t_end <= self.time {
-            return Err(FmiError::error(format!(
-                "fmi2DoStep: the step from {t} by {h} ends at {t_end}, not after the instance's \
-                 time {}: communicationStepSize is below the resolution of the time",
-                self.time
-            )));
-        }
-        if let Some(stop) = self.stop_time
-            && t_end > stop + 1e-9 * (1.0 + stop.abs())
-        {
-            return Err(FmiError::error(format!(
-                "fmi2DoStep: the step would end at {t_end}, after stopTime = {stop}"
-            )));
-        }
+        let t_end = fmu_model::step::check_step("fmi2DoStep", t, h, self.time, self.stop_time)?;
         let mut events = Events {
             messages: Vec::new(),
             enabled: self.log_on[CAT_EVENTS],
