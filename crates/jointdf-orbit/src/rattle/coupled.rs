@@ -206,7 +206,6 @@ fn coupled_orbit(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) -> Op
             .map(|(y, _, _)| [0, 1, 2, 3, 4].map(|i| y[i] + x[i]))
     };
     let [q0, v0, vm0] = seed.state;
-    let mut x = [q0, v0, vm0, 0.0, 0.0];
     let scale = [
         q0.abs(),
         v0.abs(),
@@ -221,6 +220,7 @@ fn coupled_orbit(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) -> Op
             .sqrt()
     };
     let jac = |x: [f64; 5], rel: f64| jacobian(&f, x, scale, rel);
+    let mut x = [q0, v0, vm0, 0.0, 0.0];
     for _ in 0..40 {
         let r = f(x)?;
         let size = norm(&r);
@@ -244,41 +244,7 @@ fn coupled_orbit(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) -> Op
     };
     let (mf, mc) = (minus_p(1e-6)?, minus_p(1e-5)?);
     let (mults, err, rho, defect) = if drift_neutral {
-        // The quotient by {e_q, w = (0, 1, 1, 0, 0)}: in the basis (e_q, w, e_v, e_qo,
-        // e_wo) the coordinates of y are (y0, y2, y1 - y2, y3, y4).
-        let quotient = |m: &[[f64; 5]; 5]| {
-            let mut q = [[0.0; 3]; 3];
-            for (jc, col) in [1usize, 3, 4].iter().enumerate() {
-                let y: [f64; 5] = [0, 1, 2, 3, 4].map(|r| m[r][*col]);
-                q[0][jc] = y[1] - y[2];
-                q[1][jc] = y[3];
-                q[2][jc] = y[4];
-            }
-            q
-        };
-        let (ef, ec) = (eigenvalues_n(quotient(&mf)), eigenvalues_n(quotient(&mc)));
-        let err = ef
-            .iter()
-            .zip(&ec)
-            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
-            .fold(0.0, f64::max);
-        let col =
-            |v: [f64; 5]| [0, 1, 2, 3, 4].map(|r| (0..5).map(|k| mf[r][k] * v[k]).sum::<f64>());
-        let me = col([1.0, 0.0, 0.0, 0.0, 0.0]);
-        let mw = col([0.0, 1.0, 1.0, 0.0, 0.0]);
-        let want_e = [-1.0, 0.0, 0.0, 0.0, 0.0];
-        let want_w = [-t_half, -1.0, -1.0, 0.0, 0.0];
-        let defect = (0..5)
-            .map(|i| {
-                (me[i] - want_e[i])
-                    .abs()
-                    .max((mw[i] - want_w[i]).abs() / if i == 0 { t_half } else { 1.0 })
-            })
-            .fold(0.0, f64::max);
-        let rho = ef[0][0].hypot(ef[0][1]);
-        let mut m3 = [[-1.0, 0.0], [-1.0, 0.0], ef[0]];
-        m3.sort_by(|a, b| b[0].hypot(b[1]).total_cmp(&a[0].hypot(a[1])));
-        (m3, err, rho, defect)
+        neutral_multipliers(&mf, &mc, t_half)
     } else {
         let radius = |m: [[f64; 5]; 5]| {
             let e = eigenvalues_n(m)[0];
@@ -295,25 +261,7 @@ fn coupled_orbit(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) -> Op
     let verdict = RattleVerdict::of(rho, err, drift_neutral);
     let peak = -x[0];
     let frequency = std::f64::consts::PI / t_half;
-    // The link's motion is no longer a triangle wave: its fundamental over the period
-    // (the half period's flight sampled, the second half by the symmetry).
-    let amplitude = {
-        let n = 400;
-        let h = t_half / n as f64;
-        let mut st = [x[0], x[1], x[0] + 0.5 * arm.h, x[2], x[3], x[4]];
-        let (mut a, mut b) = (0.0, 0.0);
-        for k in 0..n {
-            let t = (k as f64 + 0.5) * h;
-            let mid = arm.rk4(vsc, st, 0.5 * h);
-            // the second half period is -q(t - T/2): the same contribution to the
-            // odd harmonics
-            a += 2.0 * mid[0] * (frequency * t).cos() * h;
-            b += 2.0 * mid[0] * (frequency * t).sin() * h;
-            st = arm.rk4(vsc, st, h);
-        }
-        let period = 2.0 * t_half;
-        2.0 / period * a.hypot(b)
-    };
+    let amplitude = arm.link_fundamental(vsc, x, t_half, frequency);
     (peak > 0.0 && x[1] > 0.0).then_some(Rattle {
         amplitude,
         peak,
@@ -330,4 +278,71 @@ fn coupled_orbit(arm: &RattleArm, vsc: &VscParams, seed: &Rattle, dt: f64) -> Op
         other_state: Some([x[3], x[4]]),
         band: None,
     })
+}
+
+/// The multipliers of a drift-neutral orbit from `-P`'s Jacobian at two difference steps
+/// (`mf`, `mc`): those of the quotient by `{e_q, w = (0, 1, 1, 0, 0)}` (in the basis
+/// `(e_q, w, e_v, e_qo, e_wo)` the coordinates of `y` are `(y0, y2, y1 - y2, y3, y4)`),
+/// the two neutral ones -1, the error between the steps, the spectral radius and how
+/// far `e_q` and `w` are from the neutral pair.
+fn neutral_multipliers(
+    mf: &[[f64; 5]; 5],
+    mc: &[[f64; 5]; 5],
+    t_half: f64,
+) -> ([[f64; 2]; 3], f64, f64, f64) {
+    let quotient = |m: &[[f64; 5]; 5]| {
+        let mut q = [[0.0; 3]; 3];
+        for (jc, col) in [1usize, 3, 4].iter().enumerate() {
+            let y: [f64; 5] = [0, 1, 2, 3, 4].map(|r| m[r][*col]);
+            q[0][jc] = y[1] - y[2];
+            q[1][jc] = y[3];
+            q[2][jc] = y[4];
+        }
+        q
+    };
+    let (ef, ec) = (eigenvalues_n(quotient(mf)), eigenvalues_n(quotient(mc)));
+    let err = ef
+        .iter()
+        .zip(&ec)
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .fold(0.0, f64::max);
+    let col = |v: [f64; 5]| [0, 1, 2, 3, 4].map(|r| (0..5).map(|k| mf[r][k] * v[k]).sum::<f64>());
+    let me = col([1.0, 0.0, 0.0, 0.0, 0.0]);
+    let mw = col([0.0, 1.0, 1.0, 0.0, 0.0]);
+    let want_e = [-1.0, 0.0, 0.0, 0.0, 0.0];
+    let want_w = [-t_half, -1.0, -1.0, 0.0, 0.0];
+    let defect = (0..5)
+        .map(|i| {
+            (me[i] - want_e[i])
+                .abs()
+                .max((mw[i] - want_w[i]).abs() / if i == 0 { t_half } else { 1.0 })
+        })
+        .fold(0.0, f64::max);
+    let rho = ef[0][0].hypot(ef[0][1]);
+    let mut m3 = [[-1.0, 0.0], [-1.0, 0.0], ef[0]];
+    m3.sort_by(|a, b| b[0].hypot(b[1]).total_cmp(&a[0].hypot(a[1])));
+    (m3, err, rho, defect)
+}
+
+impl RattleArm {
+    /// The fundamental amplitude of the link's motion over the period of the orbit `x`
+    /// (no longer a triangle wave on the coupled arm): the half period's flight sampled,
+    /// the second half by the symmetry.
+    fn link_fundamental(&self, vsc: &VscParams, x: [f64; 5], t_half: f64, frequency: f64) -> f64 {
+        let n = 400;
+        let h = t_half / n as f64;
+        let mut st = [x[0], x[1], x[0] + 0.5 * self.h, x[2], x[3], x[4]];
+        let (mut a, mut b) = (0.0, 0.0);
+        for k in 0..n {
+            let t = (k as f64 + 0.5) * h;
+            let mid = self.rk4(vsc, st, 0.5 * h);
+            // the second half period is -q(t - T/2): the same contribution to the
+            // odd harmonics
+            a += 2.0 * mid[0] * (frequency * t).cos() * h;
+            b += 2.0 * mid[0] * (frequency * t).sin() * h;
+            st = self.rk4(vsc, st, h);
+        }
+        let period = 2.0 * t_half;
+        2.0 / period * a.hypot(b)
+    }
 }

@@ -534,50 +534,12 @@ fn plastic_rattles(
         {
             continue;
         }
-        let scale = [peak, v];
-        let minus_p = |rel: f64| -> Option<[[f64; 2]; 2]> {
-            let mut m = jacobian(&f, x, scale, rel)?.map(|r| r.map(|v| -v));
-            for (i, row) in m.iter_mut().enumerate() {
-                row[i] += 1.0;
-            }
-            Some(m)
-        };
-        let (Some(mf), Some(mc)) = (minus_p(1e-6), minus_p(1e-5)) else {
+        let Some(stability) = plastic_stability(&f, vsc, x) else {
             continue;
         };
         let state = [x[0], x[1], x[1]];
-        let drift_neutral = saturated(vsc, state);
-        let t_half = 2.0 * peak / v;
-        let (ef, ec) = (eigenvalues_n(mf), eigenvalues_n(mc));
-        let err = ef
-            .iter()
-            .zip(&ec)
-            .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
-            .fold(0.0, f64::max);
-        let (mults, rho, defect) = if drift_neutral {
-            // -P maps e_q to -e_q and (0, 1) (the common velocity) to -(0, 1) - t e_q.
-            let defect = [
-                mf[0][0] + 1.0,
-                mf[1][0],
-                (mf[0][1] + t_half) / t_half,
-                mf[1][1] + 1.0,
-            ]
-            .iter()
-            .fold(0.0_f64, |m, d| m.max(d.abs()));
-            ([[-1.0, 0.0], [-1.0, 0.0], [0.0, 0.0]], 0.0, defect)
-        } else {
-            ([ef[0], ef[1], [0.0, 0.0]], ef[0][0].hypot(ef[0][1]), 0.0)
-        };
-        let Some(r) = Rattle::triangle(
-            state,
-            Stability {
-                multipliers: mults,
-                error: err,
-                max: rho,
-                defect,
-                drift_neutral,
-            },
-        ) else {
+        let drift_neutral = stability.drift_neutral;
+        let Some(r) = Rattle::triangle(state, stability) else {
             continue;
         };
         let band = drift_neutral
@@ -586,6 +548,55 @@ fn plastic_rattles(
         out.push(r.with_band(band));
     }
     out
+}
+
+/// The stability of the plastic orbit `x = (q0, v)` of the half map's residual `f`:
+/// `-P`'s multipliers at two difference steps; with the torque saturated throughout, the
+/// neutral pair and how far `-P` is from it.
+fn plastic_stability(
+    f: &dyn Fn([f64; 2]) -> Option<[f64; 2]>,
+    vsc: &VscParams,
+    x: [f64; 2],
+) -> Option<Stability> {
+    let (peak, v) = (-x[0], x[1]);
+    let scale = [peak, v];
+    let minus_p = |rel: f64| -> Option<[[f64; 2]; 2]> {
+        let mut m = jacobian(f, x, scale, rel)?.map(|r| r.map(|v| -v));
+        for (i, row) in m.iter_mut().enumerate() {
+            row[i] += 1.0;
+        }
+        Some(m)
+    };
+    let (mf, mc) = (minus_p(1e-6)?, minus_p(1e-5)?);
+    let drift_neutral = saturated(vsc, [x[0], x[1], x[1]]);
+    let t_half = 2.0 * peak / v;
+    let (ef, ec) = (eigenvalues_n(mf), eigenvalues_n(mc));
+    let err = ef
+        .iter()
+        .zip(&ec)
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .fold(0.0, f64::max);
+    let (mults, rho, defect) = if drift_neutral {
+        // -P maps e_q to -e_q and (0, 1) (the common velocity) to -(0, 1) - t e_q.
+        let defect = [
+            mf[0][0] + 1.0,
+            mf[1][0],
+            (mf[0][1] + t_half) / t_half,
+            mf[1][1] + 1.0,
+        ]
+        .iter()
+        .fold(0.0_f64, |m, d| m.max(d.abs()));
+        ([[-1.0, 0.0], [-1.0, 0.0], [0.0, 0.0]], 0.0, defect)
+    } else {
+        ([ef[0], ef[1], [0.0, 0.0]], ef[0][0].hypot(ef[0][1]), 0.0)
+    };
+    Some(Stability {
+        multipliers: mults,
+        error: err,
+        max: rho,
+        defect,
+        drift_neutral,
+    })
 }
 
 /// The damped Newton step from `x` along `-dx`: the first of `x - s dx`, `s = 1, 1/2,
