@@ -96,7 +96,6 @@ fn render<M: Model>(guid: &str) -> String {
     let layout = state_layout::<M>().unwrap_or_else(|m| panic!("{}: {m}", info.model_identifier));
     let event_indicators = me.map_or(0, |i| i.number_of_event_indicators).to_string();
     let directional = bool_str(me.is_some_and(|i| i.provides_directional_derivative));
-    let defaults = M::new();
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
         .expect("vec");
@@ -116,9 +115,23 @@ fn render<M: Model>(guid: &str) -> String {
         ],
         false,
     );
+    interfaces::<M>(&mut w, directional);
+    units_categories_experiment::<M>(&mut w);
+    model_variables::<M>(&mut w, &layout);
+    model_structure::<M>(&mut w, &layout);
+    end(&mut w, "ModelStructure");
+    end(&mut w, "fmiModelDescription");
+    let mut xml = String::from_utf8(w.into_inner()).expect("the writer only writes UTF-8");
+    xml.push('\n');
+    xml
+}
+
+/// `<ModelExchange>` and `<CoSimulation>`: one binary, one modelIdentifier. The
+/// attributes of one interface, then those both share.
+fn interfaces<M: Model>(w: &mut W, directional: &str) {
+    let info = M::info();
+    let me = M::model_exchange();
     let state = bool_str(info.can_get_and_set_fmu_state);
-    // <ModelExchange> and <CoSimulation>: one binary, one modelIdentifier. The attributes
-    // of one interface, then those both share.
     let interface = |w: &mut W, name: &str, own: &[(&str, &str)]| {
         let mut attrs = vec![
             ("modelIdentifier", info.model_identifier),
@@ -137,13 +150,13 @@ fn render<M: Model>(guid: &str) -> String {
     if let Some(me) = me {
         let not_needed = bool_str(me.completed_integrator_step_not_needed);
         interface(
-            &mut w,
+            w,
             "ModelExchange",
             &[("completedIntegratorStepNotNeeded", not_needed)],
         );
     }
     interface(
-        &mut w,
+        w,
         "CoSimulation",
         &[
             ("canHandleVariableCommunicationStepSize", "true"),
@@ -152,40 +165,50 @@ fn render<M: Model>(guid: &str) -> String {
             ("canRunAsynchronuously", "false"),
         ],
     );
-    start(&mut w, "UnitDefinitions", &[], false);
+}
+
+/// `<UnitDefinitions>`, `<LogCategories>` and `<DefaultExperiment>`.
+fn units_categories_experiment<M: Model>(w: &mut W) {
+    let info = M::info();
+    start(w, "UnitDefinitions", &[], false);
     for unit in units_used::<M>() {
         match base_unit(unit) {
             Some(exps) => {
-                start(&mut w, "Unit", &[("name", unit)], false);
+                start(w, "Unit", &[("name", unit)], false);
                 let attrs: Vec<(&str, &str)> = exps.iter().map(|(n, e)| (*n, e.as_str())).collect();
-                start(&mut w, "BaseUnit", &attrs, true);
-                end(&mut w, "Unit");
+                start(w, "BaseUnit", &attrs, true);
+                end(w, "Unit");
             }
-            None => start(&mut w, "Unit", &[("name", unit)], true),
+            None => start(w, "Unit", &[("name", unit)], true),
         }
     }
-    end(&mut w, "UnitDefinitions");
-    start(&mut w, "LogCategories", &[], false);
+    end(w, "UnitDefinitions");
+    start(w, "LogCategories", &[], false);
     for (name, description) in LOG_CATEGORIES {
         start(
-            &mut w,
+            w,
             "Category",
             &[("name", name), ("description", description)],
             true,
         );
     }
-    end(&mut w, "LogCategories");
+    end(w, "LogCategories");
     let (stop, step) = (
         fmt_real(info.default_stop_time),
         fmt_real(info.default_step_size),
     );
     start(
-        &mut w,
+        w,
         "DefaultExperiment",
         &[("startTime", "0"), ("stopTime", &stop), ("stepSize", &step)],
         true,
     );
-    start(&mut w, "ModelVariables", &[], false);
+}
+
+/// `<ModelVariables>`: each variable of the table, its index in a comment.
+fn model_variables<M: Model>(w: &mut W, layout: &[(u32, u32)]) {
+    let defaults = M::new();
+    start(w, "ModelVariables", &[], false);
     for (index, var) in M::variables().iter().enumerate() {
         let vr = index;
         w.write_event(Event::Comment(BytesText::new(&format!(
@@ -195,7 +218,7 @@ fn render<M: Model>(guid: &str) -> String {
         .expect("vec");
         let vr = vr.to_string();
         start(
-            &mut w,
+            w,
             "ScalarVariable",
             &[
                 ("name", var.name),
@@ -223,33 +246,37 @@ fn render<M: Model>(guid: &str) -> String {
             attrs.push(("max", fmt_real(max)));
         }
         let borrowed: Vec<(&str, &str)> = attrs.iter().map(|(k, v)| (*k, v.as_str())).collect();
-        start(&mut w, var.value.type_name(), &borrowed, true);
-        end(&mut w, "ScalarVariable");
+        start(w, var.value.type_name(), &borrowed, true);
+        end(w, "ScalarVariable");
     }
-    end(&mut w, "ModelVariables");
-    start(&mut w, "ModelStructure", &[], false);
+    end(w, "ModelVariables");
+}
+
+/// `<ModelStructure>`: outputs, derivatives and initial unknowns with their dependencies.
+fn model_structure<M: Model>(w: &mut W, layout: &[(u32, u32)]) {
+    start(w, "ModelStructure", &[], false);
     let outputs: Vec<(usize, &Variable<M>)> = M::variables()
         .iter()
         .enumerate()
         .filter(|(_, v)| v.causality == Causality::Output)
         .collect();
-    start(&mut w, "Outputs", &[], false);
+    start(w, "Outputs", &[], false);
     for (i, var) in &outputs {
-        unknown(&mut w, i + 1, &knowns(var));
+        unknown(w, i + 1, &knowns(var));
     }
-    end(&mut w, "Outputs");
+    end(w, "Outputs");
     if !layout.is_empty() {
-        start(&mut w, "Derivatives", &[], false);
-        for &(_, d) in &layout {
-            unknown(&mut w, d as usize + 1, &knowns(&M::variables()[d as usize]));
+        start(w, "Derivatives", &[], false);
+        for &(_, d) in layout {
+            unknown(w, d as usize + 1, &knowns(&M::variables()[d as usize]));
         }
-        end(&mut w, "Derivatives");
+        end(w, "Derivatives");
     }
     // FMI 2.0 sec. 2.2.8: the outputs, and the states and derivatives with initial =
     // "approx" or "calculated" (all of ours), in index order; each depends on the inputs
     // it depends on and on every parameter. Not on the states of `depends_on_states`:
     // in initialization they are calculated (unknowns here themselves), not knowns.
-    start(&mut w, "InitialUnknowns", &[], false);
+    start(w, "InitialUnknowns", &[], false);
     let vars = M::variables();
     let parameters = (0..vars.len()).filter(|&i| vars[i].causality == Causality::Parameter);
     let mut initial: Vec<usize> = outputs.iter().map(|(i, _)| *i).collect();
@@ -263,14 +290,9 @@ fn render<M: Model>(guid: &str) -> String {
             .map(|n| index_of::<M>(n))
             .filter(|&k| vars[k - 1].causality == Causality::Input);
         let deps = indices(inputs.chain(parameters.clone().map(|p| p + 1)));
-        unknown(&mut w, i + 1, &deps);
+        unknown(w, i + 1, &deps);
     }
-    end(&mut w, "InitialUnknowns");
-    end(&mut w, "ModelStructure");
-    end(&mut w, "fmiModelDescription");
-    let mut xml = String::from_utf8(w.into_inner()).expect("the writer only writes UTF-8");
-    xml.push('\n');
-    xml
+    end(w, "InitialUnknowns");
 }
 
 /// The GUID: FNV-1a 128 ([`jointdf_util::fnv1a128`]) of the model description rendered
