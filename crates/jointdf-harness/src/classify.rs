@@ -20,7 +20,12 @@
 
 use serde::Serialize;
 
+mod settle;
 mod state;
+pub use settle::{
+    Judgement, SettleSettings, SettledClass, SettledRun, Settlement, StickSlip, WindowSummary,
+    judge, run_settled, same_attractor,
+};
 pub use state::{Evidence, StateSettings, Verdict, classify_run, classify_state};
 
 /// Classes of INTERFACE.md's `simulation.class`.

@@ -113,7 +113,9 @@ use std::fmt;
 use std::path::PathBuf;
 
 pub use fmu::Fmu;
-pub use master::{Fmus, JointSeries, RunOptions, RunResult, RunStats, run, run_partial, run_with};
+pub use master::{
+    Fmus, JointSeries, RunOptions, RunResult, RunStats, run, run_extended, run_partial, run_with,
+};
 pub use scenario::{
     ControllerKind, Joint, LoopMode, Master, Origin, Reference, SCENARIO_KEYS, Scenario, Value,
     default_fmu_dir,

@@ -225,7 +225,76 @@ pub struct RunResult {
     pub stats: RunStats,
 }
 
+impl JointSeries {
+    /// Every recorded series of the joint, `f` applied (the optional `sigma` too).
+    fn each(&mut self, mut f: impl FnMut(&mut Vec<f64>)) {
+        for v in [
+            &mut self.q_ref,
+            &mut self.dq_ref,
+            &mut self.ddq_ref,
+            &mut self.q,
+            &mut self.dq,
+            &mut self.ddq,
+            &mut self.qm,
+            &mut self.dqm,
+            &mut self.tau,
+            &mut self.e,
+            &mut self.de,
+        ] {
+            f(v);
+        }
+        if let Some(s) = self.sigma.as_mut() {
+            f(s);
+        }
+    }
+}
+
 impl RunResult {
+    /// Drops the samples before time `t` (the run's memory bounded: a long run keeps its
+    /// end).
+    pub fn drop_before(&mut self, t: f64) {
+        let k = self.time.partition_point(|&x| x < t);
+        self.time.drain(..k);
+        self.energy.drain(..k.min(self.energy.len()));
+        for j in &mut self.joints {
+            j.each(|v| {
+                v.drain(..k.min(v.len()));
+            });
+            j.impacts.drain(..k.min(j.impacts.len()));
+        }
+    }
+
+    /// The samples in `[from, to]`, as a run of their own (the run's settings and
+    /// statistics kept).
+    pub fn between(&self, from: f64, to: f64) -> RunResult {
+        let k0 = self.time.partition_point(|&x| x < from);
+        let k1 = self.time.partition_point(|&x| x <= to).max(k0);
+        let cut = |v: &Vec<f64>| v[k0.min(v.len())..k1.min(v.len())].to_vec();
+        let joint = |j: &JointSeries| JointSeries {
+            q_ref: cut(&j.q_ref),
+            dq_ref: cut(&j.dq_ref),
+            ddq_ref: cut(&j.ddq_ref),
+            q: cut(&j.q),
+            dq: cut(&j.dq),
+            ddq: cut(&j.ddq),
+            qm: cut(&j.qm),
+            dqm: cut(&j.dqm),
+            tau: cut(&j.tau),
+            sigma: j.sigma.as_ref().map(cut),
+            e: cut(&j.e),
+            de: cut(&j.de),
+            impacts: j.impacts[k0.min(j.impacts.len())..k1.min(j.impacts.len())].to_vec(),
+        };
+        RunResult {
+            time: cut(&self.time),
+            joints: [joint(&self.joints[0]), joint(&self.joints[1])],
+            energy: cut(&self.energy),
+            master: self.master,
+            algebraic_loop: self.algebraic_loop,
+            stats: self.stats.clone(),
+        }
+    }
+
     /// Column names and values, in CSV order: `time` first.
     pub fn columns(&self) -> Vec<(String, Vec<f64>)> {
         let mut cols = vec![("time".to_owned(), self.time.clone())];
@@ -283,12 +352,26 @@ pub fn run_partial(
     scenario: &Scenario,
     opts: &RunOptions,
 ) -> (RunResult, Option<Error>) {
+    run_extended(fmus, scenario, opts, &mut |_| None)
+}
+
+/// Like [`run_partial`], continued past the scenario's stop time while `extend` asks for
+/// more: at each stop (first the scenario's) `extend` sees the run so far and returns
+/// the next stop time (later than the current one), or `None` to end. The FMUs go on
+/// from where they stopped (no restart). `extend` may drop samples from the front of the
+/// run ([`RunResult::drop_before`]) to bound the memory of a long run.
+pub fn run_extended(
+    fmus: &Fmus,
+    scenario: &Scenario,
+    opts: &RunOptions,
+    extend: &mut dyn FnMut(&mut RunResult) -> Option<f64>,
+) -> (RunResult, Option<Error>) {
     let mut result = RunResult {
         master: scenario.master,
         algebraic_loop: scenario.algebraic_loop,
         ..RunResult::default()
     };
-    let error = simulate(fmus, scenario, opts, &mut result).err();
+    let error = simulate(fmus, scenario, opts, &mut result, extend).err();
     (result, error)
 }
 
@@ -297,6 +380,7 @@ fn simulate(
     sc: &Scenario,
     opts: &RunOptions,
     out: &mut RunResult,
+    extend: &mut dyn FnMut(&mut RunResult) -> Option<f64>,
 ) -> Result<(), Error> {
     let wall = Instant::now();
     sc.check()?;
@@ -426,8 +510,10 @@ fn simulate(
     let progress = Progress::new(opts.progress, sc.stop_time - t0);
     let mut bisections = 0;
     let mut max_residual: f64 = 0.0;
+    let mut n = n;
     let result = (|| -> Result<(), Error> {
-        for k in 0..=n {
+        let mut k = 0;
+        loop {
             let t = sc.time(k);
             let refs = [sc.joints[0].reference.at(t), sc.joints[1].reference.at(t)];
             lp.robot.get_real(&lp.rv.measured, &mut y, t)?;
@@ -491,13 +577,20 @@ fn simulate(
             }
             out.energy.push(after[6]);
 
-            if k < n {
-                lp.step_all(t, h)?;
-                out.stats.steps = k + 1;
-                if k % 256 == 0 {
-                    progress.update(t - t0);
+            if k == n {
+                match extend(out) {
+                    Some(stop) if stop > t + 0.5 * h => {
+                        n = ((stop - t0) / h).round() as usize;
+                    }
+                    _ => break,
                 }
             }
+            lp.step_all(t, h)?;
+            out.stats.steps = k + 1;
+            if k % 256 == 0 {
+                progress.update(t - t0);
+            }
+            k += 1;
         }
         Ok(())
     })();

@@ -133,6 +133,9 @@ pub struct Evidence {
     pub period_spread: f64,
     /// Whether every velocity, position and torque is steady over the tail.
     pub at_rest: bool,
+    /// Whether every velocity and position is steady over the tail (the torques may
+    /// still change: with `at_rest` false, it will move again).
+    pub still: bool,
 }
 
 /// The verdict of [`classify_state`].
@@ -376,6 +379,7 @@ pub fn classify_state(
     let still =
         ev.tail_velocity <= s.rest_velocity && pos_spread <= s.rest_tolerance && !tail_impacts;
     ev.at_rest = still && torque_steady;
+    ev.still = still;
     let offset = mean(&u.e[ts..n]);
     if ev.at_rest {
         let mut v = verdict(
