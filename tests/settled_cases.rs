@@ -215,3 +215,16 @@ fn pure_coulomb_pid_converges_by_shrinking_steps() {
         );
     }
 }
+
+/// The SOM rattle of the decoupled joint 2 at eps = 0.8: its mean wanders inside the
+/// band the rattle model predicts, turning back (seen: -7.3e-4 rad/s at 220 s, +3.2e-4
+/// at 600 s), where at eps = 0.95 it drifts one way through the band and beyond.
+#[test]
+fn som_rattle_mean_wanders_and_turns_back() {
+    let r = backlash(2, 0.8, 2, true);
+    let s = &r.settlement;
+    assert!(s.settled);
+    assert_eq!(s.class, SettledClass::Drifting);
+    assert_eq!(s.turns_back, Some(true));
+    assert!(s.last.mean.abs() < 0.1, "{}", s.last.mean);
+}

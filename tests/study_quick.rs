@@ -213,7 +213,14 @@ fn quick_study_reproduces_what_the_physics_guarantees() {
             .iter()
             .find(|c| c["id"] == id)
             .unwrap_or_else(|| panic!("{id}"));
-        assert_eq!(c["simulation"]["class"], "limit_cycle", "{id}");
+        // The SOM rattle's mean is neutral inside its band: the settled motion (run on
+        // until it turns back, tests/settled_cases.rs) is a drifting oscillation.
+        if verdict == "stable_band" {
+            assert_eq!(c["simulation"]["regime"], "drifting", "{id}");
+            assert_eq!(c["simulation"]["settled"]["turns_back"], true, "{id}");
+        } else {
+            assert_eq!(c["simulation"]["class"], "limit_cycle", "{id}");
+        }
         assert_eq!(c["judged_on"], "rattle", "{id}");
         let ag = &c["agreement_rattle"];
         let i = ag["matched"].as_u64().expect("a matched rattle orbit") as usize;

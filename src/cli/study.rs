@@ -245,9 +245,13 @@ fn run_case(
     );
     let second_start = if cosim::has_second_start(case) {
         let start = cosim::SECOND_START;
-        let simulation = cosim::simulate_from(fmus, case, Some(start))
+        let s2 = cosim::simulate_from(fmus, case, Some(start))
             .map_err(|e| format!("case {} (second start): {e}", case.id))?;
-        Some(cosim::SecondStart { start, simulation })
+        Some(cosim::SecondStart {
+            start,
+            same_attractor: jointdf::classify::same_attractor(&simulation.settled, &s2.settled),
+            simulation: s2,
+        })
     } else {
         None
     };

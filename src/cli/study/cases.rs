@@ -16,6 +16,11 @@ use jointdf_physics::controllers::{PidParams, VscParams};
 use jointdf_physics::robot::{JointModel, RobotParams};
 use serde::Serialize;
 
+/// The cap on a case's simulated time [s] (the full study, the quick one): a stick-slip
+/// cycle of 70-85 s needs windows of 4 periods and some 10 periods to settle.
+pub const CAP: f64 = 3000.0;
+pub const CAP_QUICK: f64 = 3000.0;
+
 /// Initial displacement of the joint under test from its reference [rad].
 pub const Q0: f64 = 0.3;
 
@@ -187,9 +192,13 @@ pub struct Case {
     pub plant: Plant,
     pub controller: Controller,
     pub decoupled: bool,
-    /// Simulated time [s] and communication step [s].
+    /// Simulated time [s] of the first look (two windows of half of it) and
+    /// communication step [s].
     pub stop_time: f64,
     pub step: f64,
+    /// The cap on simulated time [s]: the run goes on until its motion is settled, at
+    /// most this long.
+    pub cap: f64,
 }
 
 impl Case {
@@ -275,6 +284,7 @@ impl Case {
 /// The cases of the study.
 pub fn cases(quick: bool) -> Vec<Case> {
     let (stop, step) = if quick { (16.0, 1e-3) } else { (40.0, 1e-3) };
+    let cap = if quick { CAP_QUICK } else { CAP };
     let mut out = Vec::new();
     let mut add = |group, joint, plant: Plant, controller: Controller, decoupled: bool| {
         let coupling = if decoupled { "decoupled" } else { "coupled" };
@@ -303,6 +313,7 @@ pub fn cases(quick: bool) -> Vec<Case> {
             decoupled,
             stop_time: stop,
             step,
+            cap,
         });
     };
     let plants = [
@@ -452,6 +463,7 @@ pub(super) fn parameters(case: &Case) -> Result<BTreeMap<String, f64>, String> {
         }
     }
     m.insert("stop_time".into(), case.stop_time);
+    m.insert("cap".into(), case.cap);
     m.insert("step".into(), case.step);
     Ok(m)
 }

@@ -46,7 +46,16 @@ pub struct Simulation {
     /// `ddq sign(tau)` over the window, at the communication points: between impacts)
     /// [rad/s^2]: 0 for a free link; null for the other joints.
     pub link_acceleration_along_torque: Option<f64>,
-    /// `(e, e')` at every communication point, for the phase-plane figures.
+    /// The settled judgement ([`classify::run_settled`]): the run continued until two
+    /// successive windows agree (or the cap): the settled class ("at_rest",
+    /// "converging", "limit_cycle", "drifting", "bounded", "diverging") and its numbers,
+    /// the window used and why it was enough, the simulated time. Every number above is
+    /// the last window's.
+    pub settled: classify::Settlement,
+    /// The cap on simulated time [s].
+    pub cap: f64,
+    /// `(e, e')` at every communication point up to the case's stop time, for the
+    /// phase-plane figures.
     #[serde(skip)]
     pub phase: Vec<(f64, f64)>,
     /// The joint's last `[q, dq, qm, dqm]`: the seed of the exact-orbit search.
@@ -74,6 +83,9 @@ pub struct SecondStart {
     /// The joint under test's initial offset from its reference [rad].
     pub start: f64,
     pub simulation: Simulation,
+    /// Whether both starts settle on the same attractor ([`classify::same_attractor`]):
+    /// the loop is reported bistable only when they do not.
+    pub same_attractor: bool,
 }
 
 /// Whether a case gets a second start: a backlash joint under a VSC.
@@ -100,44 +112,91 @@ pub(super) fn simulate_from(
             .robot
             .insert(format!("q{}_0", case.joint), harness::Value::Real(q0));
     }
-    let run =
-        harness::run_with(fmus, &scenario, &RunOptions::default()).map_err(|e| e.to_string())?;
+    let settings = classify::SettleSettings::for_stop(case.stop_time, case.cap);
+    let sr = classify::run_settled(
+        fmus,
+        &scenario,
+        &RunOptions::default(),
+        case.joint,
+        &settings,
+    );
+    if let Some(e) = sr.error {
+        return Err(e.to_string());
+    }
+    let st = sr.settlement;
+    let run = sr.run.between(st.last.span[0], st.last.span[1]);
     let s = &run.joints[case.joint - 1];
-    let settings = classify::StateSettings::default();
-    let v = classify::classify_run(&run, case.joint, &settings);
-    let from = ((1.0 - settings.window) * s.tau.len() as f64) as usize;
-    let window = from..s.tau.len();
-    let n = window.len().max(1) as f64;
+    let v = classify::classify_run(
+        &run,
+        case.joint,
+        &classify::StateSettings {
+            window: 1.0,
+            ..settings.state.clone()
+        },
+    );
+    let n = s.tau.len().max(1) as f64;
     let tau_max = case.controller.tau_max();
-    let torque_unsaturated_fraction = s.tau[window.clone()]
+    let torque_unsaturated_fraction = s
+        .tau
         .iter()
         .filter(|t| t.abs() < tau_max * (1.0 - 1e-9))
         .count() as f64
         / n;
-    let mean_error = s.e[window.clone()].iter().sum::<f64>() / n;
+    let mean_error = s.e.iter().sum::<f64>() / n;
     let link_acceleration_along_torque = matches!(case.plant, Plant::Backlash { .. }).then(|| {
-        window
-            .clone()
-            .map(|k| s.ddq[k] * s.tau[k].signum())
+        s.ddq
+            .iter()
+            .zip(&s.tau)
+            .map(|(a, t)| a * t.signum())
             .sum::<f64>()
             / n
     });
+    let class = st.class.interface();
+    let regime = match (st.class, v.class) {
+        (classify::SettledClass::Bounded, Class::Unresolved) => Class::Unresolved,
+        _ => class,
+    };
+    // The static error: at rest its mean over the tail; converging, where e is now.
+    let offset = match class {
+        Class::Converged if v.offset.is_finite() => v.offset,
+        Class::Converged => s.e.last().copied().unwrap_or(f64::NAN),
+        _ => f64::NAN,
+    };
+    let head = &sr.head.joints[case.joint - 1];
     Ok(Simulation {
-        class: v.class.interface(),
-        regime: v.class,
-        amplitude: v.amplitude,
-        frequency: v.frequency,
+        class,
+        regime,
+        amplitude: if class == Class::Converged {
+            0.0
+        } else {
+            v.amplitude
+        },
+        frequency: if class == Class::Converged {
+            0.0
+        } else {
+            v.frequency
+        },
         frequency_resolved: v.frequency_resolved,
-        offset: v.offset,
+        offset,
         period_spread: v.period_spread,
         drift_rate: v.drift_rate,
-        reason: v.reason,
+        reason: format!(
+            "{} (settled: {}; last window: {})",
+            st.why, st.settled, v.reason
+        ),
         evidence: v.evidence,
         impacts: s.impacts.last().copied().unwrap_or(0),
         torque_unsaturated_fraction,
         mean_error,
         link_acceleration_along_torque,
-        phase: s.e.iter().zip(&s.de).map(|(&e, &de)| (e, de)).collect(),
+        settled: st,
+        cap: case.cap,
+        phase: head
+            .e
+            .iter()
+            .zip(&head.de)
+            .map(|(&e, &de)| (e, de))
+            .collect(),
         last_state: last(s),
         last_arm: [last(&run.joints[0]), last(&run.joints[1])],
     })

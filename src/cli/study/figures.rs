@@ -5,7 +5,7 @@ use std::path::Path;
 
 use jointdf::charts::{self, ComplexCurve, Family};
 use jointdf::classify::{self, Class};
-use jointdf::harness::{self, Fmus, RunOptions};
+use jointdf::harness::{Fmus, RunOptions};
 use jointdf_df::{PlantDf, controller_map, logspace, plant_map, plant_map_torque};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -22,7 +22,14 @@ pub struct GainCell {
     pub predicted_frequency: Option<f64>,
     pub simulated: Class,
     pub simulated_frequency: f64,
+    /// The settled class ([`classify::run_settled`]) and the simulated time it took
+    /// [s] (null: not settled by the cap, [`MAP_CAP`]).
+    pub settled: classify::SettledClass,
+    pub settled_by: Option<f64>,
 }
+
+/// The cap on a gain-map cell's simulated time [s].
+pub const MAP_CAP: f64 = 200.0;
 
 /// A stability map of the decoupled flexible joint 2 over two gains.
 #[derive(Clone, Debug, Serialize)]
@@ -51,6 +58,7 @@ fn cell(
         decoupled: true,
         stop_time: if quick { 4.0 } else { 10.0 },
         step: 1e-3,
+        cap: MAP_CAP,
     };
     let prediction = super::predict(&case, quick).unwrap_or_default();
     let stable = prediction
@@ -58,9 +66,12 @@ fn cell(
         .filter(|p| p.stable)
         .min_by(|a, b| a.amplitude.total_cmp(&b.amplitude));
     let scenario = case.scenario(fmus.dir());
-    let run =
-        harness::run_with(fmus, &scenario, &RunOptions::default()).map_err(|e| e.to_string())?;
-    let b = classify::classify_run(&run, 2, &classify::StateSettings::default());
+    let settings = classify::SettleSettings::for_stop(case.stop_time, case.cap);
+    let sr = classify::run_settled(fmus, &scenario, &RunOptions::default(), 2, &settings);
+    if let Some(e) = sr.error {
+        return Err(e.to_string());
+    }
+    let b = &sr.settlement;
     Ok(GainCell {
         x,
         y,
@@ -71,8 +82,10 @@ fn cell(
         },
         predicted_frequency: stable.map(|p| p.frequency),
         // The map's four classes (INTERFACE.md's).
-        simulated: b.class.interface(),
-        simulated_frequency: b.frequency,
+        simulated: b.class.interface().interface(),
+        simulated_frequency: b.last.frequency,
+        settled: b.class,
+        settled_by: b.settled.then_some(b.simulated),
     })
 }
 
@@ -201,6 +214,7 @@ fn joint2(plant: Plant) -> Result<PlantDf, String> {
         decoupled: true,
         stop_time: 0.0,
         step: 0.0,
+        cap: 0.0,
     };
     PlantDf::from_robot(&case.robot_params()?, 1).map_err(|e| e.to_string())
 }

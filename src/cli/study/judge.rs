@@ -302,6 +302,7 @@ mod tests {
             decoupled: true,
             stop_time: 1.0,
             step: 1e-3,
+            cap: 1.0,
         }
     }
 

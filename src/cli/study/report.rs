@@ -870,8 +870,9 @@ pub fn second_start_section(cases: &[CaseResult]) -> String {
         s,
         "\n## A second start near the reference\n\nEvery backlash case under a VSC is \
          co-simulated a second time from {} rad off its reference (the first start is {} rad), \
-         and judged on the same prediction. A different class from the two starts is a loop \
-         with more than one attractor (rest and a rattle inside the play, say): the prediction \
+         and judged on the same prediction. Settled motions of the two starts on different \
+         attractors (rest and a rattle inside the play, say) are a loop with more than one: the \
+         prediction \
          is then checked against the cycle the loop has, whichever start reaches it.\n",
         g(start),
         g(super::Q0)
@@ -910,7 +911,7 @@ pub fn second_start_section(cases: &[CaseResult]) -> String {
         if s2.simulation.regime == Class::Drifting && a.class_agrees {
             drifting += 1;
         }
-        if s2.simulation.regime != c.simulation.regime {
+        if !s2.same_attractor {
             differ.push(format!("`{}`", c.id));
         }
         let _ = writeln!(
@@ -934,7 +935,7 @@ pub fn second_start_section(cases: &[CaseResult]) -> String {
         s,
         "\nFrom the second start {matched} of {lcs} limit cycles are matched within 10 % / 30 % by \
          a stable prediction, and {drifting} drifting oscillations by a stable band (the orbit, \
-         its mean inside the band). The two starts end in different regimes for {}: {}.\n",
+         its mean inside the band). The two starts settle on different attractors for {}: {}.\n",
         differ.len(),
         if differ.is_empty() {
             "none".to_string()

@@ -14,12 +14,13 @@
 //! - **at rest**: the last window ends at rest (every velocity, position and torque
 //!   steady: a fixed point; it stays);
 //! - **converging**: both windows settle towards rest and the motion's size (spread of
-//!   `e`, largest velocity) shrinks from one to the next (its rate, per second); or a
+//!   `e`, largest velocity) shrinks from one to the next (its rate, per second), and the
+//!   cap is reached (a smooth approach runs on until it is at rest); or a
 //!   friction joint whose stick positions shrink geometrically, stop after stop (its
 //!   ratio per stop; the dwells grow): converging without end;
 //! - **limit cycle**: periodic in both windows, the same amplitude, frequency and mean;
-//! - **drifting**: a periodic shape in both windows whose mean moves (its rate in each,
-//!   and whether it turns back: the rates of opposite sign);
+//! - **drifting**: a periodic shape in three windows whose mean moves the same way (its
+//!   rate in each; a mean that turns back, rates of opposite sign, runs on);
 //! - **bounded**: sustained, not periodic, the energy on a plateau (its band over the
 //!   last window), whether the reference is held (`|mean e|` within
 //!   `reference_tolerance`), and whether it is a chatter at the sampling limit (an impact
@@ -95,10 +96,14 @@ pub struct SettleSettings {
     pub energy_tolerance: f64,
     /// `|mean e|` [rad] within which a bounded motion holds its reference.
     pub reference_tolerance: f64,
-    /// Simulated time [s] before which a bounded motion without a period is not
-    /// accepted as settled (a transient to a cycle can look irregular for a while: seen
-    /// up to 60 s); it needs three windows on one energy plateau too.
+    /// Simulated time [s] before which a bounded motion without a period, a drift or a
+    /// divergence is not accepted as settled (a transient to a cycle can look irregular
+    /// for a while: seen up to 60 s); each needs three windows that agree too.
     pub bounded_after: f64,
+    /// Simulated time [s] before which a drift one way (its mean not yet seen turning
+    /// back) is not accepted as settled (a mean wandering inside a band turns back after
+    /// hundreds of seconds: seen at about 300 s).
+    pub drift_after: f64,
     /// The window classifier's thresholds (its `window` is ignored: each window is
     /// judged whole).
     pub state: StateSettings,
@@ -117,6 +122,7 @@ impl Default for SettleSettings {
             energy_tolerance: 0.1,
             reference_tolerance: 0.05,
             bounded_after: 200.0,
+            drift_after: 600.0,
             state: StateSettings::default(),
         }
     }
@@ -129,7 +135,8 @@ impl SettleSettings {
         Self {
             first_window: 0.5 * stop,
             cap: cap.max(stop),
-            bounded_after: (5.0 * stop).min(cap.max(stop)),
+            bounded_after: (5.0 * stop).max(200.0).min(cap.max(stop)),
+            drift_after: 600.0f64.min(cap.max(stop)),
             ..Self::default()
         }
     }
@@ -428,7 +435,9 @@ fn base(v: &Verdict) -> Option<SettledClass> {
 fn period_seen(v: &Verdict, l: &WindowSummary, w: f64, ss: Option<&StickSlip>) -> f64 {
     let p = if v.frequency.is_finite() && v.frequency > 0.0 {
         std::f64::consts::TAU / v.frequency
-    } else if l.turns >= 2 && base(v).is_some_and(|c| c != SettledClass::Converging) {
+    } else if l.turns >= 2
+        && base(v).is_some_and(|c| !matches!(c, SettledClass::Converging | SettledClass::AtRest))
+    {
         (2.0 * w / l.turns as f64).min(w)
     } else {
         0.0
@@ -498,16 +507,21 @@ pub fn judge(run: &RunResult, joint: usize, w: f64, s: &SettleSettings) -> Judge
         return Judgement::Extend(needed, out);
     }
     let mut agreed = agree(base(&ve), base(&vl), le, ll, s);
-    if let Ok((c @ (SettledClass::Bounded | SettledClass::Diverging), why)) = &agreed {
+    if let Ok((
+        c @ (SettledClass::Bounded | SettledClass::Diverging | SettledClass::Drifting),
+        why,
+    )) = &agreed
+    {
         let c = *c;
         agreed = confirmed(c, run, joint, w, t_end, dt, s, le).map(|x| (c, format!("{why}; {x}")));
     }
     finish(out, agreed, &vl, run, joint, w, s)
 }
 
-/// A bounded or diverging motion is settled after `s.bounded_after` only, the window
-/// before `e` (the third from the end) bounded on the same energy plateau too, or for a
-/// divergence below `e`'s energy by the growth again.
+/// A bounded, diverging or drifting motion is settled after `s.bounded_after` only, the
+/// window before `e` (the third from the end) bounded on the same energy plateau too,
+/// for a divergence below `e`'s energy by the growth again, for a drift drifting the same
+/// way (a drift that stops or turns back is not settled yet).
 #[allow(clippy::too_many_arguments)]
 fn confirmed(
     class: SettledClass,
@@ -553,6 +567,16 @@ fn confirmed(
                 w0.energy
             ))
         }
+        Some(SettledClass::Drifting)
+            if class == SettledClass::Drifting
+                && w0.trend * e.trend > 0.0
+                && w0.trend * e.drift_rate > 0.0 =>
+        {
+            Ok(format!(
+                "drifting the same way in the window before too ({:.3e} rad/s)",
+                w0.trend
+            ))
+        }
         _ => Err(format!(
             "the window before was {} at {:.4e} J",
             base(&v0).map_or("pending", |c| c.as_str()),
@@ -589,13 +613,15 @@ fn agree(
             AtRest,
             "the last window ends at rest (velocities, positions and torques steady)".into(),
         )),
+        // A smooth approach runs on to rest; converging without end only at the cap.
         (Converging, Converging)
-            if l.spread < e.spread || l.spread <= 10.0 * s.state.rest_tolerance =>
+            if (l.spread < e.spread || l.spread <= 10.0 * s.state.rest_tolerance)
+                && l.span[1] >= s.cap - 1e-9 =>
         {
             Ok((
                 Converging,
                 format!(
-                    "both windows settle towards rest, the spread of e {:.3e} -> {:.3e} rad, the largest velocity {:.3e} -> {:.3e} rad/s",
+                    "not at rest by the cap, both windows settling towards it, the spread of e {:.3e} -> {:.3e} rad, the largest velocity {:.3e} -> {:.3e} rad/s",
                     e.spread, l.spread, e.peak_velocity, l.peak_velocity
                 ),
             ))
@@ -733,16 +759,36 @@ pub fn run_settled(
     let mut looks = 0usize;
     let mut verdict: Option<Settlement> = None;
     let mut head: Option<RunResult> = None;
+    let mut trends: Vec<f64> = Vec::new();
     let (run, error) = run_extended(fmus, scenario, opts, &mut |r: &mut RunResult| {
         let t = r.time.last().copied().unwrap_or(0.0);
         if head.is_none() {
             head = Some(r.clone());
         }
         looks += 1;
-        let (j, next_w) = match judge(r, joint, w, s) {
+        let (mut j, mut next_w) = match judge(r, joint, w, s) {
             Judgement::Settled(x) => (x, None),
             Judgement::Extend(nw, x) => (x, Some(nw)),
         };
+        if j.last.class == Class::Drifting {
+            trends.push(j.last.trend);
+        }
+        if j.settled && j.class == SettledClass::Drifting {
+            // Whether the mean has turned back over the whole run (its trend changed
+            // sign); a drift one way is settled only after `drift_after`.
+            let turned = trends.windows(2).any(|p| p[0] * p[1] < 0.0);
+            j.turns_back = Some(turned);
+            if turned {
+                j.why = format!("{}; the mean turned back within the run: it wanders", j.why);
+            } else if t < s.drift_after - 1e-9 && t < s.cap - 1e-9 {
+                j.settled = false;
+                j.why = format!(
+                    "{}; a drift one way is accepted after {:.0} s only",
+                    j.why, s.drift_after
+                );
+                next_w = Some(w);
+            }
+        }
         verdict = Some(j);
         let next_w = next_w?;
         // A transient slower than the windows: every fourth look without agreement

@@ -9,7 +9,7 @@
 //! 1. **diverging**: a non-finite value or `|e|` beyond `divergence_limit`;
 //! 2. **converged, at rest**: over the tail, every velocity (link and motor, both joints)
 //!    within `rest_velocity`, every position within `rest_tolerance`, every torque
-//!    steady (spread within 1e-6 of its run's largest `|tau|`) and no impact. The
+//!    steady (spread within 1e-6 of its run's largest `|tau|`, or 1e-9 N.m) and no impact. The
 //!    offset (mean `e` over the tail) is reported only here and for settling (5.);
 //!    at rest but with a torque still changing: **irregular** (it will move again);
 //! 3. **diverging**: the energy grows (last quarter's mean over the first's by more than
@@ -371,7 +371,7 @@ pub fn classify_state(
         .fold(0.0, f64::max);
     let torque_steady = joints.iter().all(|j| {
         let scale = peak(&j.tau);
-        spread(&slice(&j.tau, ts..n)) <= 1e-6 * scale + 1e-12
+        spread(&slice(&j.tau, ts..n)) <= 1e-6 * scale + 1e-9
     });
     let tail_impacts = joints
         .iter()

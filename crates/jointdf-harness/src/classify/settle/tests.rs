@@ -129,14 +129,19 @@ fn a_slow_motion_lengthens_the_window_to_several_periods() {
 #[test]
 fn a_steady_drift_settles_as_drifting_and_a_reversal_does_not() {
     let w = 20.0;
-    let r = run(
-        |t| 0.05 * (w * t).sin() + 0.01 * t,
-        |t| 10.0 * (w * t).sin().signum(),
-        |_| 0,
-        |_| 0.5,
-        80.0,
-    );
-    let (ok, s) = judged(&r, 20.0);
+    // Three windows drifting the same way, after `bounded_after` (200 s).
+    let drift = |t_end| {
+        run(
+            |t| 0.05 * (w * t).sin() + 0.01 * t,
+            |t| 10.0 * (w * t).sin().signum(),
+            |_| 0,
+            |_| 0.5,
+            t_end,
+        )
+    };
+    let (ok, s) = judged(&drift(80.0), 20.0);
+    assert!(!ok, "{s:?}");
+    let (ok, s) = judged(&drift(220.0), 20.0);
     assert!(ok, "{s:?}");
     assert_eq!(s.class, SettledClass::Drifting);
     assert_eq!(s.turns_back, Some(false));
@@ -144,11 +149,11 @@ fn a_steady_drift_settles_as_drifting_and_a_reversal_does_not() {
     assert_eq!(s.class.interface(), Class::Drifting);
     // The mean goes up for 60 s and comes back.
     let r = run(
-        |t| 0.05 * (w * t).sin() + 0.01 * if t < 60.0 { t } else { 120.0 - t },
+        |t| 0.05 * (w * t).sin() + 0.01 * if t < 200.0 { t } else { 400.0 - t },
         |t| 10.0 * (w * t).sin().signum(),
         |_| 0,
         |_| 0.5,
-        80.0,
+        230.0,
     );
     let (ok, s) = judged(&r, 20.0);
     assert!(!ok, "{s:?}");
