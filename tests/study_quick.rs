@@ -143,9 +143,9 @@ fn quick_study_reproduces_what_the_physics_guarantees() {
     assert!(ag["amplitude_error"].as_f64().unwrap().abs() < 0.3, "{ag}");
     assert!(report.contains("overlay-j2-flexible-som-vsc-coupled.svg"));
     for c in cases.iter().filter(|c| c["decoupled"] == true) {
-        // judged on the decoupled DF, or on the rattle orbit (below)
+        // judged on the decoupled DF, on the rattle orbit (below), or on the stick-slip map
         assert!(c["prediction_coupled"].is_null());
-        assert!(c["judged_on"] == "decoupled" || c["judged_on"] == "rattle");
+        assert!(["decoupled", "rattle", "stick_slip"].contains(&c["judged_on"].as_str().unwrap()));
     }
     // The rattle stage: every backlash case under a VSC with 0 <= eps < 1 has its
     // periodic-impact orbits; the others say why not. Where the DF has no stable cycle
@@ -291,6 +291,44 @@ fn quick_study_reproduces_what_the_physics_guarantees() {
             );
         }
     }
+    // The settled motions (tests/settled_cases.rs): the stick-slip stage judges the PID
+    // friction cases; stiction hunts on the predicted orbit, pure Coulomb converges by
+    // shrinking steps where the DF predicts a cycle; eps = 1 chatters at the sampling
+    // limit, bounded, the reference lost.
+    let case = |id: &str| {
+        cases
+            .iter()
+            .find(|c| c["id"] == id)
+            .unwrap_or_else(|| panic!("{id}"))
+    };
+    let hunt = case("j2-friction-Fs8-pid-50-10-20-decoupled");
+    assert_eq!(hunt["judged_on"], "stick_slip");
+    assert_eq!(hunt["simulation"]["class"], "limit_cycle");
+    assert_eq!(hunt["simulation"]["settled"]["settled"], true);
+    let ag = &hunt["agreement_stick_slip"];
+    assert!(ag["frequency_error"].as_f64().unwrap().abs() < 5e-3, "{ag}");
+    assert!(ag["amplitude_error"].as_f64().unwrap().abs() < 5e-3, "{ag}");
+    let steps = case("j2-friction-pid-20-20-2-decoupled");
+    assert_eq!(steps["judged_on"], "stick_slip");
+    assert_eq!(steps["simulation"]["class"], "converged");
+    assert_eq!(steps["simulation"]["settled"]["class"], "converging");
+    assert_eq!(steps["agreement_stick_slip"]["class_agrees"], true);
+    assert_eq!(steps["agreement"]["class_agrees"], false, "the DF's cycle");
+    for id in [
+        "j2-backlash-eps1-fom-vsc-decoupled",
+        "j2-backlash-eps1-som-vsc-decoupled",
+    ] {
+        let st = &case(id)["simulation"]["settled"];
+        assert_eq!(case(id)["simulation"]["class"], "irregular", "{id}");
+        assert_eq!(st["class"], "bounded", "{id}");
+        assert_eq!(st["chatter"], true, "{id}");
+        assert_eq!(st["reference_held"], false, "{id}");
+    }
+    for c in cases {
+        let st = &c["simulation"]["settled"];
+        assert!(st["window"].as_f64().unwrap() > 0.0);
+        assert!(!st["why"].as_str().unwrap().is_empty());
+    }
     assert!(report.contains("## A second start near the reference"));
     assert!(report.contains("## Which prediction each case is judged on"));
     assert!(report.contains("| rattle orbit (a, w, verdict"));
@@ -341,6 +379,13 @@ fn quick_study_reproduces_what_the_physics_guarantees() {
     assert_eq!(
         claims[0]["verdict"], "confirmed",
         "claim 1: friction + VSC converges"
+    );
+    assert_eq!(claims[1]["verdict"], "refuted", "claim 2: {}", claims[1]);
+    assert!(
+        claims[1]["evidence"]
+            .as_str()
+            .unwrap()
+            .contains("the stick-slip map predicts every settled class")
     );
     for fig in [
         "fig3-backlash.svg",

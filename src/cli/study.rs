@@ -114,8 +114,16 @@ pub struct CaseResult {
     pub prediction_rattle: Option<predictions::RattlePrediction>,
     pub prediction_rattle_note: Option<String>,
     pub agreement_rattle: Option<Agreement>,
+    /// A friction case's stick-slip orbits under a PID
+    /// ([`predictions::predict_stick_slip_case`]), or in `prediction_stick_slip_note` why
+    /// the model does not apply; their agreement with the co-simulation.
+    pub prediction_stick_slip: Option<predictions::StickSlipPrediction>,
+    pub prediction_stick_slip_note: Option<String>,
+    pub agreement_stick_slip: Option<Agreement>,
     /// Which prediction the case is judged on (the headline agreement, the case table,
-    /// the matched-cycle figures; see [`CaseResult::judged`]): "rattle" for a backlash
+    /// the matched-cycle figures; see [`CaseResult::judged`]): "stick_slip" for a friction
+    /// case under a PID whose DF has no stable cycle or the wrong one
+    /// ([`judge::judged_on_stick_slip`]); "rattle" for a backlash
     /// case whose DF has no stable cycle inside the play and that has a rattle orbit,
     /// else "coupled" for a coupled case (the physics of the arm and the co-simulation's
     /// sampling, the loop that is judged), "decoupled" otherwise; why, in
@@ -148,6 +156,19 @@ impl CaseResult {
     /// The prediction the case is judged on (`judged_on`): the rattle orbits, or the DF's
     /// ([`CaseResult::judged_df`]).
     pub fn judged(&self) -> Judged<'_> {
+        if self.judged_on == "stick_slip"
+            && let (Some(p), Some(a)) = (&self.prediction_stick_slip, &self.agreement_stick_slip)
+        {
+            return Judged {
+                on: "stick_slip",
+                cycles: p
+                    .cycles
+                    .iter()
+                    .map(|c| (c.amplitude, c.frequency, c.stable))
+                    .collect(),
+                agreement: a,
+            };
+        }
         if self.judged_on == "rattle"
             && let (Some(r), Some(a)) = (&self.prediction_rattle, &self.agreement_rattle)
         {
@@ -236,13 +257,27 @@ fn run_case(
         Some(p) => (&p.cycles[..], "coupled"),
         None => (&prediction[..], "decoupled"),
     };
-    let (judged_on, judged_on_reason) = judge::judged_on(
+    let (mut judged_on, mut judged_on_reason) = judge::judged_on(
         case,
         df,
         df_kind,
         prediction_rattle.as_ref(),
         prediction_rattle_note.as_deref(),
     );
+    let (prediction_stick_slip, prediction_stick_slip_note) =
+        match predictions::predict_stick_slip_case(case) {
+            Ok(r) => (Some(r), None),
+            Err(e) => (None, Some(e)),
+        };
+    let agreement_stick_slip = prediction_stick_slip
+        .as_ref()
+        .map(|p| judge::compare_stick_slip(p, &simulation));
+    let df_agreement = agreement_coupled.as_ref().unwrap_or(&agreement);
+    if let Some((on, why)) =
+        judge::judged_on_stick_slip(case, df, df_agreement, prediction_stick_slip.as_ref())
+    {
+        (judged_on, judged_on_reason) = (on, why);
+    }
     let second_start = if cosim::has_second_start(case) {
         let start = cosim::SECOND_START;
         let s2 = cosim::simulate_from(fmus, case, Some(start))
@@ -260,6 +295,10 @@ fn run_case(
         match (judged_on, &prediction_rattle, &prediction_coupled) {
             ("rattle", Some(r), _) => judge::compare_rattle(&r.cycles, sim, !case.decoupled),
             ("coupled", _, Some(p)) => judge::compare_coupled(&p.cycles, sim),
+            ("stick_slip", _, _) => match &prediction_stick_slip {
+                Some(p) => judge::compare_stick_slip(p, sim),
+                None => judge::compare(case, &prediction, sim),
+            },
             _ => judge::compare(case, &prediction, sim),
         }
     });
@@ -289,6 +328,9 @@ fn run_case(
         agreement_rattle,
         prediction_coupled,
         agreement_coupled,
+        prediction_stick_slip,
+        prediction_stick_slip_note,
+        agreement_stick_slip,
         second_start,
         agreement_second_start,
         seconds: t0.elapsed().as_secs_f64(),

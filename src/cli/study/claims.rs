@@ -75,14 +75,42 @@ pub fn pid_linear_loop_unstable(kp: f64, ki: f64, kd: f64, j: f64, b: f64) -> bo
     ki * j > (kd + b) * kp
 }
 
-/// Claim 2, friction + PID: the curves always intersect. One fact per case: whether a
-/// limit cycle (an intersection) was predicted.
-pub fn claim2(intersects: &[bool]) -> Verdict {
-    match all_of(intersects, |&x| x) {
-        Some(true) => Verdict::Confirmed,
-        Some(false) => Verdict::Refuted,
-        None => Verdict::NotDecided,
-    }
+/// One friction + PID case as claim 2 sees it once its motion is settled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Claim2Fact {
+    /// Fs > Kc.
+    pub stiction: bool,
+    /// The DF's curves intersect (any predicted cycle), and one predicted cycle is stable.
+    pub intersects: bool,
+    pub df_cycle: bool,
+    /// The stick-slip map's stable orbit (`None`: the model does not apply).
+    pub stick_slip_cycle: Option<bool>,
+    /// The settled co-simulation is a limit cycle.
+    pub settled_cycle: bool,
+}
+
+/// Claim 2 from the settled motions: "the curves always intersect" (every tuning's DF
+/// intersects) and "(limit cycle)" (every loop settles on one): both: confirmed; one:
+/// partly; neither: refuted; no case: not decided.
+pub fn claim2_settled(facts: &[Claim2Fact]) -> Verdict {
+    two_parts(
+        all_of(facts, |f| f.intersects),
+        all_of(facts, |f| f.settled_cycle),
+    )
+}
+
+/// Whether each theory predicts the settled class of every case of `facts` (a stable
+/// cycle exactly where the settled motion is one): `(DF, stick-slip map)`, `None` for
+/// no case (the stick-slip map: no case where it applies).
+pub fn claim2_theories(facts: &[Claim2Fact]) -> (Option<bool>, Option<bool>) {
+    let ss: Vec<&Claim2Fact> = facts
+        .iter()
+        .filter(|f| f.stick_slip_cycle.is_some())
+        .collect();
+    (
+        all_of(facts, |f| f.df_cycle == f.settled_cycle),
+        all_of(&ss, |f| f.stick_slip_cycle == Some(f.settled_cycle)),
+    )
 }
 
 /// Claim 3, backlash + VSC: a limit cycle as eps -> 1, none as eps -> 0. One fact per
@@ -181,7 +209,7 @@ mod tests {
     #[test]
     fn no_evidence_is_not_decided() {
         assert_eq!(claim1(&[]), NotDecided);
-        assert_eq!(claim2(&[]), NotDecided);
+        assert_eq!(claim2_settled(&[]), NotDecided);
         assert_eq!(claim3(&[]), NotDecided);
         assert_eq!(claim4(&[], &[]), NotDecided);
         assert_eq!(claim5(&[]), NotDecided);
@@ -210,14 +238,42 @@ mod tests {
     }
 
     #[test]
-    fn claim2_needs_every_tuning_to_intersect() {
-        assert_eq!(claim2(&[true, true]), Confirmed);
-        assert_eq!(claim2(&[true, false]), Refuted);
+    fn claim2_linear_criterion() {
         // The criterion: J = 9 (joint 2 decoupled, MODEL.md), B = 0.5.
         assert!(pid_linear_loop_unstable(1.0, 10.0, 1.0, 9.0, 0.5));
         assert!(!pid_linear_loop_unstable(50.0, 10.0, 20.0, 9.0, 0.5));
         // On the boundary Ki J = (Kd + B) Kp it is not unstable.
         assert!(!pid_linear_loop_unstable(2.0, 1.0, 8.5, 9.0, 0.5));
+    }
+
+    #[test]
+    fn claim2_from_the_settled_motions_names_the_theory_that_predicts() {
+        let f = |stiction, intersects, df_cycle, ss, settled_cycle| Claim2Fact {
+            stiction,
+            intersects,
+            df_cycle,
+            stick_slip_cycle: ss,
+            settled_cycle,
+        };
+        // The study's three tunings: a stable PID without stiction (no intersection, at
+        // rest), an unstable one (the DF's cycle, shrinking steps), stiction (hunting).
+        let study = [
+            f(false, false, false, Some(false), false),
+            f(false, true, true, Some(false), false),
+            f(true, false, false, Some(true), true),
+        ];
+        assert_eq!(claim2_settled(&study), Refuted);
+        assert_eq!(claim2_theories(&study), (Some(false), Some(true)));
+        assert_eq!(claim2_settled(&study[2..]), PartlyConfirmed);
+        assert_eq!(
+            claim2_settled(&[f(true, true, true, None, true)]),
+            Confirmed
+        );
+        assert_eq!(
+            claim2_theories(&[f(true, true, true, None, true)]),
+            (Some(true), None)
+        );
+        assert_eq!(claim2_settled(&[]), NotDecided);
     }
 
     #[test]

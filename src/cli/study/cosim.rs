@@ -166,15 +166,16 @@ pub(super) fn simulate_from(
     Ok(Simulation {
         class,
         regime,
+        // The settled window's numbers (a steady stick-slip's timed on its stops).
         amplitude: if class == Class::Converged {
             0.0
         } else {
-            v.amplitude
+            st.last.amplitude
         },
         frequency: if class == Class::Converged {
             0.0
         } else {
-            v.frequency
+            st.last.frequency
         },
         frequency_resolved: v.frequency_resolved,
         offset,

@@ -7,7 +7,7 @@ use jointdf_df::Prediction;
 use jointdf_df::rattle::{Rattle, RattleVerdict};
 
 use super::orbits::ExactOrbit;
-use super::predictions::RattlePrediction;
+use super::predictions::{RattlePrediction, StickSlipPrediction};
 use super::{Agreement, Case, Plant, Simulation};
 
 /// The decoupled prediction of a case against its co-simulation.
@@ -283,6 +283,67 @@ pub(super) fn judged_on(
             }
         ),
     )
+}
+
+/// A friction case's stick-slip orbits against its co-simulation: a stable orbit
+/// predicts a limit cycle, none (the steps shrink, `small_step_ratio` below 1) a
+/// convergence.
+pub(super) fn compare_stick_slip(p: &StickSlipPrediction, sim: &Simulation) -> Agreement {
+    let c: Vec<Cycle> = p
+        .cycles
+        .iter()
+        .map(|o| (o.amplitude, o.frequency, o.stable))
+        .collect();
+    let (mut a, _) = agreement_core(&c, sim);
+    if c.is_empty() {
+        a.note = p.no_orbit.clone();
+    }
+    a
+}
+
+/// A friction case under a PID is judged on its stick-slip orbits where the DF the case
+/// would be judged on has no stable cycle, or the wrong one (its class not the settled
+/// simulation's, or its frequency off by more than 10 %); `None` keeps the DF.
+pub(super) fn judged_on_stick_slip(
+    case: &Case,
+    df: &[Prediction],
+    df_agreement: &Agreement,
+    stick_slip: Option<&StickSlipPrediction>,
+) -> Option<(&'static str, String)> {
+    let (Plant::Friction { fs }, Some(ss)) = (case.plant, stick_slip) else {
+        return None;
+    };
+    let model = if ss.cycles.is_empty() {
+        format!(
+            "no stick-slip orbit ({})",
+            ss.no_orbit.as_deref().unwrap_or("none found")
+        )
+    } else {
+        let o = &ss.cycles[0];
+        format!(
+            "a {} stick-slip orbit, a = {:.4e} rad, T = {:.2} s",
+            o.verdict, o.amplitude, o.period
+        )
+    };
+    let why = if !df.iter().any(|p| p.stable) {
+        "the DF has no stable cycle".to_owned()
+    } else if !df_agreement.class_agrees {
+        format!(
+            "the DF's class ({}) is not the settled simulation's",
+            df_agreement.predicted_class
+        )
+    } else if df_agreement.frequency_error.is_some_and(|f| f.abs() > 0.1) {
+        "the DF's cycle is off by more than 10 % in frequency".to_owned()
+    } else {
+        return None;
+    };
+    Some((
+        "stick_slip",
+        format!(
+            "the stick-slip map ({}, Fs = {fs} N m): {why}; {model}",
+            ss.model
+        ),
+    ))
 }
 
 #[cfg(test)]

@@ -1,6 +1,8 @@
 //! Stage 2 of the study: the DF predictions of each case's decoupled joint, and of a
 //! coupled case's joint on the coupled arm (issue 17); the periodic-impact (rattle)
-//! orbits of a backlash joint under a VSC inside the play, which no DF represents.
+//! orbits of a backlash joint under a VSC inside the play, which no DF represents; the
+//! stick-slip orbits of a friction joint under a PID (its integral winds up while the
+//! joint sticks: a cycle the DF, a sinusoid's balance, does not represent either).
 
 use jointdf_df::{
     Bounds, Complex, ControllerDf, CoupledPlant, PlantDf, Prediction, SolveOptions, logspace,
@@ -11,6 +13,8 @@ use serde::Serialize;
 use super::cases::{Case, Plant};
 pub use crate::cli::rattle::RattlePrediction;
 use crate::cli::rattle::predict_rattle;
+pub use crate::cli::stick_slip::StickSlipPrediction;
+use crate::cli::stick_slip::predict_stick_slip;
 
 /// The search box of the DF predictions for a plant (the study's and `jointdf sweep`'s).
 pub(crate) fn bounds_for(plant: &PlantDf) -> Bounds {
@@ -212,4 +216,18 @@ pub(super) fn predict_rattle_case(case: &Case) -> Result<RattlePrediction, Strin
             })
             .transpose()?,
     )
+}
+
+/// A friction case under a PID: its stick-slip (hunting) orbits
+/// ([`crate::cli::stick_slip::predict_stick_slip`]: decoupled, or on the coupled arm
+/// with the other joint under its PID), or why the model does not apply.
+pub(super) fn predict_stick_slip_case(case: &Case) -> Result<StickSlipPrediction, String> {
+    if !matches!(case.plant, Plant::Friction { .. }) {
+        return Err("not a friction joint".into());
+    }
+    let p = case.robot_params()?;
+    let other = (!case.decoupled)
+        .then(|| case.other_controller().df())
+        .transpose()?;
+    predict_stick_slip(&p, case.joint - 1, &case.controller.df()?, other.as_ref())
 }

@@ -93,7 +93,20 @@ fn claim2(cases: &[CaseResult]) -> Claim {
             continue;
         };
         let any = !c.judged_df().0.is_empty();
-        intersects.push(any);
+        intersects.push(decide::Claim2Fact {
+            stiction: fs
+                > c.parameters
+                    .get(&format!("Kc{}", c.joint))
+                    .copied()
+                    .unwrap_or(fs),
+            intersects: any,
+            df_cycle: stable_lc(c),
+            stick_slip_cycle: c
+                .prediction_stick_slip
+                .as_ref()
+                .map(|p| p.cycles.iter().any(|o| o.stable)),
+            settled_cycle: sim(c) == Class::LimitCycle,
+        });
         // The joint's decoupled inertia and viscous friction, from the case's parameters.
         let (j, b) = (
             c.parameters.get("J_decoupled").copied(),
@@ -118,19 +131,33 @@ fn claim2(cases: &[CaseResult]) -> Claim {
             _ => "linear loop: J or B not recorded".into(),
         };
         lines.push(format!(
-            "{} (Kp {kp}, Ki {ki}, Kd {kd}, Fs {fs}; {linear}): {} intersection(s){}, simulation {}",
+            "{} (Kp {kp}, Ki {ki}, Kd {kd}, Fs {fs}; {linear}): {} intersection(s){}; {}; settled simulation {}",
             c.id,
             c.judged_df().0.len(),
             if stable_lc(c) { ", a stable one" } else { "" },
-            sim(c).as_str()
+            stick_slip_text(c),
+            settled_text(c)
         ));
     }
-    let verdict = decide::claim2(&intersects);
-    let lead = match verdict {
-        Verdict::Confirmed => "Every tuning intersects",
-        Verdict::Refuted => "Not for every tuning",
-        _ => "No friction + PID case",
+    let verdict = decide::claim2_settled(&intersects);
+    let (df_ok, ss_ok) = decide::claim2_theories(&intersects);
+    let says = |ok: Option<bool>| match ok {
+        Some(true) => "predicts every settled class",
+        Some(false) => "misses some settled classes",
+        None => "does not apply",
     };
+    let lead = format!(
+        "{}; the DF {}, the stick-slip map {} (without stiction the settled loops do not \
+         cycle, with stiction they hunt)",
+        match verdict {
+            Verdict::Confirmed => "Every tuning intersects and cycles",
+            Verdict::PartlyConfirmed => "Only one part holds",
+            Verdict::Refuted => "Not every tuning intersects, nor does every loop cycle",
+            Verdict::NotDecided => "No friction + PID case",
+        },
+        says(df_ok),
+        says(ss_ok)
+    );
     Claim {
         number: 2,
         claim: "Friction + PID: the curves always intersect (limit cycle).",
@@ -143,6 +170,78 @@ fn claim2(cases: &[CaseResult]) -> Claim {
         ),
         cases: ids(pid),
     }
+}
+
+/// A friction case's stick-slip prediction in words.
+fn stick_slip_text(c: &CaseResult) -> String {
+    match (&c.prediction_stick_slip, &c.prediction_stick_slip_note) {
+        (Some(p), _) => match p.cycles.first() {
+            Some(o) => format!(
+                "stick-slip map: a {} orbit, a {} rad, T {} s",
+                o.verdict,
+                g(o.amplitude),
+                g(o.period)
+            ),
+            None => format!(
+                "stick-slip map: no orbit{}",
+                p.small_step_ratio
+                    .map(|r| format!(" (steps shrink by |H(e)/e| = {} a stop)", g(r.abs())))
+                    .unwrap_or_default()
+            ),
+        },
+        (None, note) => format!(
+            "stick-slip map: {}",
+            note.as_deref().unwrap_or("not computed")
+        ),
+    }
+}
+
+/// The case table's simulated cell: the class, the settled class, when and on which
+/// window.
+fn settled_cell(sm: &super::Simulation) -> String {
+    let st = &sm.settled;
+    format!(
+        "{} ({}, {} {} s, windows of {} s)",
+        sm.regime.as_str(),
+        st.class.as_str(),
+        if st.settled {
+            "settled by"
+        } else {
+            "not settled by the cap,"
+        },
+        g(st.simulated),
+        g(st.window)
+    )
+}
+
+/// A case's settled simulation in words: its settled class and numbers.
+fn settled_text(c: &CaseResult) -> String {
+    let st = &c.simulation.settled;
+    let cycle = if c.simulation.class == Class::LimitCycle {
+        format!(
+            ", a {} rad, T {} s",
+            g(c.simulation.amplitude),
+            g(std::f64::consts::TAU / c.simulation.frequency)
+        )
+    } else {
+        String::new()
+    };
+    let steps = st
+        .stick_slip
+        .as_ref()
+        .filter(|_| st.class == jointdf::classify::SettledClass::Converging)
+        .map(|x| format!(", steps shrinking by {} a stop", g(x.step_ratio)))
+        .unwrap_or_default();
+    format!(
+        "{}{cycle}{steps} (after {} s{})",
+        st.class.as_str(),
+        g(st.simulated),
+        if st.settled {
+            ""
+        } else {
+            ", not settled by the cap"
+        }
+    )
 }
 
 fn claim3(cases: &[CaseResult]) -> Claim {
@@ -492,7 +591,7 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             prediction_cell(c),
             rattle_cell(c),
             orbit,
-            sm.regime.as_str(),
+            settled_cell(sm),
             if sm.class == Class::LimitCycle {
                 g(sm.amplitude)
             } else {
