@@ -2,7 +2,8 @@
 
 use std::path::PathBuf;
 
-use jointdf::harness::{self, Error, Fmus, LoopMode, Master, RunOptions, Scenario, output, ssp};
+use jointdf::classify::{self, Settlement};
+use jointdf::harness::{Error, Fmus, LoopMode, Master, RunOptions, Scenario, output, ssp};
 
 use crate::Failure;
 
@@ -53,6 +54,15 @@ pub struct Args {
     /// No summary line on stdout
     #[arg(long, short)]
     pub quiet: bool,
+    /// The joint whose settled motion is judged (the summary line): the run goes on past
+    /// the stop time (the first look: two windows of half of it) until two successive
+    /// windows agree, at most `--cap` s; the CSV and plot keep the run to the stop time
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
+    pub joint: u8,
+    /// Cap on the simulated time of the settled judgement [s] (default 20 times the
+    /// stop time, at most 2000 s; at or below the stop time: the run is judged as it is)
+    #[arg(long)]
+    pub cap: Option<f64>,
 }
 
 fn failure(e: Error) -> Failure {
@@ -97,7 +107,17 @@ pub fn run(args: Args) -> Result<(), Failure> {
         progress: true,
         profile: args.stats,
     };
-    let result = harness::run_with(&fmus, &sc, &opts).map_err(failure)?;
+    let joint = usize::from(args.joint);
+    let cap = args
+        .cap
+        .unwrap_or_else(|| (20.0 * (sc.stop_time - sc.start_time)).min(2000.0));
+    let settings = classify::SettleSettings::for_stop(sc.stop_time, cap);
+    let settled = classify::run_settled(&fmus, &sc, &opts, joint, &settings);
+    if let Some(e) = settled.error {
+        return Err(failure(e));
+    }
+    let result = settled.head;
+    let verdict = settled.settlement;
     if let Some(path) = &args.csv {
         if path.as_os_str() == "-" {
             print!("{}", output::csv(&result));
@@ -158,6 +178,33 @@ pub fn run(args: Args) -> Result<(), Failure> {
             last(&result.joints[0].e),
             last(&result.joints[1].e),
         );
+        println!("{}", settled_line(joint, &verdict));
     }
     Ok(())
+}
+
+/// The settled judgement of joint `joint` in one line: its class (INTERFACE.md's, then
+/// the settled one), its numbers, when and why.
+fn settled_line(joint: usize, v: &Settlement) -> String {
+    let l = &v.last;
+    let numbers = match v.class.interface() {
+        classify::Class::LimitCycle | classify::Class::Drifting => format!(
+            ", amplitude {:.4e} rad at {:.4} rad/s, mean {:.4e} rad",
+            l.amplitude, l.frequency, l.mean
+        ),
+        _ => String::new(),
+    };
+    format!(
+        "joint {joint}: {} ({}{numbers}), {} t = {} s on windows of {} s: {}",
+        v.class.interface().interface().as_str(),
+        v.class.as_str(),
+        if v.settled {
+            "settled by"
+        } else {
+            "not settled by the cap,"
+        },
+        v.simulated,
+        v.window,
+        v.why
+    )
 }

@@ -13,6 +13,9 @@ pub struct Axis {
     pub values: Vec<toml::Value>,
 }
 
+/// A point's cap on simulated time [s] when the sweep does not set `cap`.
+pub const DEFAULT_CAP: f64 = 200.0;
+
 /// A sweep, resolved: the base scenario (as a TOML table, `[set]` applied) and the axes.
 #[derive(Clone, Debug)]
 pub struct Sweep {
@@ -22,6 +25,9 @@ pub struct Sweep {
     /// The joint under test, 1 or 2.
     pub joint: usize,
     pub predict: bool,
+    /// Cap on each point's simulated time [s]: the run goes on past the scenario's stop
+    /// time until its motion is settled ([`jointdf::classify::run_settled`]).
+    pub cap: f64,
     pub scenario: toml::Table,
     /// The scenario's own fmu_dir, resolved against its file.
     pub scenario_fmu_dir: Option<PathBuf>,
@@ -41,6 +47,7 @@ pub(crate) struct RawSweep {
     pub(crate) scenario: toml::Spanned<toml::Value>,
     pub(crate) joint: toml::Spanned<i64>,
     pub(crate) predict: Option<bool>,
+    pub(crate) cap: Option<f64>,
     pub(crate) set: Option<toml::Spanned<toml::Table>>,
     #[serde(default)]
     pub(crate) axis: Vec<toml::Spanned<RawAxis>>,
@@ -370,6 +377,7 @@ impl Sweep {
             description: raw.description,
             joint,
             predict: raw.predict.unwrap_or(true),
+            cap: raw.cap.unwrap_or(DEFAULT_CAP),
             scenario,
             scenario_fmu_dir,
             axes,
@@ -390,6 +398,9 @@ impl Sweep {
         }
         t.insert("joint".into(), toml::Value::Integer(self.joint as i64));
         t.insert("predict".into(), toml::Value::Boolean(self.predict));
+        if self.cap != DEFAULT_CAP {
+            t.insert("cap".into(), toml::Value::Float(self.cap));
+        }
         t.insert("scenario".into(), toml::Value::Table(self.scenario.clone()));
         let axes = self
             .axes

@@ -89,6 +89,15 @@ pub struct Entry {
     pub prediction_error: Option<String>,
     /// Why the co-simulation failed.
     pub error: Option<String>,
+    /// The settled class ([`classify::run_settled`]: "at_rest", "converging",
+    /// "limit_cycle", "drifting", "bounded", "diverging"), the simulated time it took
+    /// [s] (null: not settled by the sweep's cap) and the window it was judged on [s].
+    #[serde(default)]
+    pub settled: Option<String>,
+    #[serde(default)]
+    pub settled_by: Option<f64>,
+    #[serde(default)]
+    pub window: Option<f64>,
     /// Wall time of the point [s] (not in the table).
     pub seconds: f64,
 }
@@ -121,20 +130,47 @@ pub(crate) fn compute(
         predicted_cycles: None,
         prediction_error: None,
         error: None,
+        settled: None,
+        settled_by: None,
+        window: None,
         seconds: 0.0,
     };
-    match harness::run_with(fmus, &point.scenario, &RunOptions::default()) {
-        Ok(run) => {
-            let b = classify::classify_run(&run, sweep.joint, &classify::StateSettings::default());
+    // The scenario's stop time is the first look; the run goes on until settled.
+    let settings = classify::SettleSettings::for_stop(point.scenario.stop_time, sweep.cap);
+    let sr = classify::run_settled(
+        fmus,
+        &point.scenario,
+        &RunOptions::default(),
+        sweep.joint,
+        &settings,
+    );
+    match sr.error {
+        None => {
+            let st = &sr.settlement;
+            let last = sr.run.between(st.last.span[0], st.last.span[1]);
+            let whole = classify::StateSettings {
+                window: 1.0,
+                ..settings.state.clone()
+            };
+            let b = classify::classify_run(&last, sweep.joint, &whole);
             // sweep.csv keeps the four classes of results.json (drifting and unresolved
             // oscillations are irregular).
-            e.class = b.class.interface().as_str().to_owned();
-            e.amplitude = finite(b.amplitude);
-            e.frequency = finite(b.frequency);
-            e.offset = finite(b.offset);
+            let class = st.class.interface();
+            e.class = class.interface().as_str().to_owned();
+            let moving = class != classify::Class::Converged;
+            e.amplitude = finite(st.last.amplitude).filter(|_| moving);
+            e.frequency = finite(st.last.frequency).filter(|_| moving);
+            e.offset = if moving {
+                None
+            } else {
+                finite(b.offset).or_else(|| last.joints[sweep.joint - 1].e.last().copied())
+            };
             e.period_spread = finite(b.period_spread);
+            e.settled = Some(st.class.as_str().to_owned());
+            e.settled_by = st.settled.then_some(st.simulated);
+            e.window = Some(st.window);
         }
-        Err(err) => {
+        Some(err) => {
             e.class = "failed".into();
             e.error = Some(err.to_string().replace('\n', " "));
         }

@@ -19,8 +19,9 @@
 //!   friction joint whose stick positions shrink geometrically, stop after stop (its
 //!   ratio per stop; the dwells grow): converging without end;
 //! - **limit cycle**: periodic in both windows, the same amplitude, frequency and mean;
-//! - **drifting**: a periodic shape in three windows whose mean moves the same way (its
-//!   rate in each; a mean that turns back, rates of opposite sign, runs on);
+//! - **drifting**: a periodic shape in three windows whose mean moves (its rate in each;
+//!   whether it turns back over the run: a drift one way is accepted only after
+//!   `drift_after`);
 //! - **bounded**: sustained, not periodic, the energy on a plateau (its band over the
 //!   last window), whether the reference is held (`|mean e|` within
 //!   `reference_tolerance`), and whether it is a chatter at the sampling limit (an impact
@@ -520,8 +521,8 @@ pub fn judge(run: &RunResult, joint: usize, w: f64, s: &SettleSettings) -> Judge
 
 /// A bounded, diverging or drifting motion is settled after `s.bounded_after` only, the
 /// window before `e` (the third from the end) bounded on the same energy plateau too,
-/// for a divergence below `e`'s energy by the growth again, for a drift drifting the same
-/// way (a drift that stops or turns back is not settled yet).
+/// for a divergence below `e`'s energy by the growth again, for a drift drifting too
+/// (which way: [`run_settled`] keeps the history).
 #[allow(clippy::too_many_arguments)]
 fn confirmed(
     class: SettledClass,
@@ -567,16 +568,10 @@ fn confirmed(
                 w0.energy
             ))
         }
-        Some(SettledClass::Drifting)
-            if class == SettledClass::Drifting
-                && w0.trend * e.trend > 0.0
-                && w0.trend * e.drift_rate > 0.0 =>
-        {
-            Ok(format!(
-                "drifting the same way in the window before too ({:.3e} rad/s)",
-                w0.trend
-            ))
-        }
+        Some(SettledClass::Drifting) if class == SettledClass::Drifting => Ok(format!(
+            "drifting in the window before too ({:.3e} rad/s)",
+            w0.trend
+        )),
         _ => Err(format!(
             "the window before was {} at {:.4e} J",
             base(&v0).map_or("pending", |c| c.as_str()),
@@ -648,9 +643,14 @@ fn agree(
                 ),
             ))
         }
-        (Drifting, Drifting) if e.drift_rate * l.drift_rate < 0.0 => Err(format!(
-            "drifting, but the mean turned back ({:.3e} then {:.3e} rad/s)",
-            e.drift_rate, l.drift_rate
+        (Drifting, Drifting) if shape_agrees && e.drift_rate * l.drift_rate < 0.0 => Ok((
+            Drifting,
+            format!(
+                "{}; the mean turned back ({:.3e} then {:.3e} rad/s): it wanders",
+                numbers("the same periodic shape in both windows"),
+                e.drift_rate,
+                l.drift_rate
+            ),
         )),
         (Drifting, Drifting)
             if shape_agrees && rel(e.drift_rate, l.drift_rate) <= s.drift_tolerance =>
@@ -776,7 +776,7 @@ pub fn run_settled(
         if j.settled && j.class == SettledClass::Drifting {
             // Whether the mean has turned back over the whole run (its trend changed
             // sign); a drift one way is settled only after `drift_after`.
-            let turned = trends.windows(2).any(|p| p[0] * p[1] < 0.0);
+            let turned = trends.windows(2).any(|p| p[0] * p[1] < 0.0) || j.turns_back == Some(true);
             j.turns_back = Some(turned);
             if turned {
                 j.why = format!("{}; the mean turned back within the run: it wanders", j.why);

@@ -127,7 +127,7 @@ fn a_slow_motion_lengthens_the_window_to_several_periods() {
 }
 
 #[test]
-fn a_steady_drift_settles_as_drifting_and_a_reversal_does_not() {
+fn a_drift_settles_as_drifting_and_says_whether_it_turns_back() {
     let w = 20.0;
     // Three windows drifting the same way, after `bounded_after` (200 s).
     let drift = |t_end| {
@@ -147,16 +147,19 @@ fn a_steady_drift_settles_as_drifting_and_a_reversal_does_not() {
     assert_eq!(s.turns_back, Some(false));
     assert!((s.last.drift_rate - 0.01).abs() < 1e-3, "{s:?}");
     assert_eq!(s.class.interface(), Class::Drifting);
-    // The mean goes up for 60 s and comes back.
+    // The mean goes up for 210 s and comes back: the windows' drift rates of opposite
+    // sign, a wandering mean (settled, turning back).
     let r = run(
-        |t| 0.05 * (w * t).sin() + 0.01 * if t < 200.0 { t } else { 400.0 - t },
+        |t| 0.05 * (w * t).sin() + 0.01 * if t < 210.0 { t } else { 420.0 - t },
         |t| 10.0 * (w * t).sin().signum(),
         |_| 0,
         |_| 0.5,
         230.0,
     );
     let (ok, s) = judged(&r, 20.0);
-    assert!(!ok, "{s:?}");
+    assert!(ok, "{s:?}");
+    assert_eq!(s.class, SettledClass::Drifting);
+    assert_eq!(s.turns_back, Some(true), "{s:?}");
 }
 
 #[test]
