@@ -151,10 +151,10 @@ pub(super) fn simulate_from(
             .sum::<f64>()
             / n
     });
-    let class = st.class.interface();
+    let class = st.class.interface().interface();
     let regime = match (st.class, v.class) {
         (classify::SettledClass::Bounded, Class::Unresolved) => Class::Unresolved,
-        _ => class,
+        _ => st.class.interface(),
     };
     // The static error: at rest its mean over the tail; converging, where e is now.
     let offset = match class {

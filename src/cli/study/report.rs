@@ -629,7 +629,16 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
          detrended velocity's zero crossings), diverging (energy or the oscillation about the moving \
          mean growing), irregular (sustained, not periodic), drifting (a sustained oscillation whose \
          mean drifts; `class` irregular), unresolved (faster than the samples resolve; `class` \
-         irregular, no frequency).\n- `results.json` holds every number of \
+         irregular, no frequency).\n- Every co-simulation runs until its motion is settled: the \
+         case's stop time is the first look (two windows of half of it), the run goes on from where it \
+         stopped until two successive windows (each of at least 4 periods of the motion seen) agree on \
+         the class and on amplitude (2 %), frequency (1 %) and mean (10 % of the amplitude), at most \
+         the case's cap; an aperiodic, drifting or diverging motion needs three windows, after 200 s \
+         (a drift one way 600 s). The settled classes (`simulation.settled`): at rest, converging \
+         (e.g. stick-slip steps shrinking), limit cycle, drifting, bounded (chatter at the sampling \
+         limit named, the reference held or not), diverging; `class` is converged, limit_cycle, \
+         irregular (drifting and bounded) or diverging. Two starts are reported bistable only when \
+         they settle on different attractors.\n- `results.json` holds every number of \
          this report."
     );
     s
