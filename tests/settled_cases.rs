@@ -9,7 +9,7 @@
 
 use std::collections::BTreeMap;
 
-use jointdf::classify::{SettleSettings, SettledClass, SettledRun, run_settled};
+use jointdf::classify::{SettleSettings, SettledClass, SettledRun, run_settled, same_attractor};
 use jointdf::harness::{Fmus, Joint, RunOptions, Scenario, Value};
 use jointdf_orbit::stick_slip::StickSlipLoop;
 use jointdf_orbit::stick_slip_orbit::{StickSlipSettings, predict};
@@ -48,7 +48,7 @@ fn settle(
 ) -> SettledRun {
     let dir = fmu_dir();
     let mut robot: BTreeMap<String, Value> = robot.into_iter().collect();
-    robot.insert(format!("q{j}_0"), Value::Real(0.3));
+    robot.entry(format!("q{j}_0")).or_insert(Value::Real(0.3));
     let joints = if j == 1 {
         [under, other]
     } else {
@@ -227,4 +227,66 @@ fn som_rattle_mean_wanders_and_turns_back() {
     assert_eq!(s.class, SettledClass::Drifting);
     assert_eq!(s.turns_back, Some(true));
     assert!(s.last.mean.abs() < 0.1, "{}", s.last.mean);
+}
+
+/// Cases the study's 40 s window called converged while they still moved (tail
+/// velocities up to 5e-4 rad/s): run on, they come to rest.
+#[test]
+fn slow_convergences_come_to_rest() {
+    for (model, plant, order) in [(0, "rigid", 1), (1, "friction", 2), (3, "flexible", 1)] {
+        let o = if order == 1 { "fom" } else { "som" };
+        let r = settle(
+            &format!("j2-{plant}-{o}-vsc-coupled"),
+            2,
+            vec![
+                ("model2".into(), Value::Integer(model)),
+                ("decoupled".into(), Value::Boolean(false)),
+            ],
+            vsc(order),
+            vsc(1),
+            40.0,
+        );
+        let s = &r.settlement;
+        assert!(s.settled, "{plant}");
+        assert_eq!(s.class, SettledClass::AtRest, "{plant}");
+        assert!(s.simulated > 40.0, "{plant}: {}", s.simulated);
+        assert!(
+            s.last.peak_velocity < 1e-3,
+            "{plant}: {}",
+            s.last.peak_velocity
+        );
+    }
+}
+
+/// The study's second start (0.02 rad off the reference): these loops were reported with
+/// more than one attractor from their window-bound labels; both starts settle on the
+/// same one.
+#[test]
+fn both_starts_settle_on_the_same_attractor() {
+    for (j, eps, order, decoupled) in [
+        (2, 0.8, 1, false),
+        (1, 0.8, 1, false),
+        (1, 0.8, 2, false),
+        (2, 0.95, 2, true),
+    ] {
+        let first = backlash(j, eps, order, decoupled);
+        let c = if decoupled { "decoupled" } else { "coupled" };
+        let second = settle(
+            &format!("j{j}-backlash-eps{eps}-order{order}-{c} from 0.02 rad"),
+            j,
+            vec![
+                (format!("model{j}"), Value::Integer(2)),
+                (format!("eps{j}"), Value::Real(eps)),
+                ("decoupled".into(), Value::Boolean(decoupled)),
+                (format!("q{j}_0"), Value::Real(0.02)),
+            ],
+            vsc(order),
+            vsc(1),
+            40.0,
+        );
+        assert!(
+            same_attractor(&first.settlement, &second.settlement),
+            "j{j} eps {eps} order {order} {c}"
+        );
+    }
 }
