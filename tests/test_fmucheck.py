@@ -2,7 +2,7 @@
 on its own (`-k cs`, `-k me`; without `-k` it checks both, its ME run a forward Euler),
 at log level 3 (warnings): no warning, no error. And a forced Co-Simulation run of
 Robot2R (constant torques from an input file) against an independent solution of the
-arm's equations (MODEL.md sec. 1, written in robot2r_common.py, integrated by scipy).
+arm's equations (docs/model.md sec. 1, written in robot2r_common.py, integrated by scipy).
 """
 
 from __future__ import annotations

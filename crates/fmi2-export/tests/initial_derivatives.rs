@@ -1,7 +1,7 @@
 //! fmi2GetDirectionalDerivative in Initialization Mode with parameters among the knowns,
 //! as the `<InitialUnknowns>` list them and OMSimulator asks for them (the whole
 //! dependency list, seed 0 on the columns it does not want): the shipped FMUs through the
-//! C ABI, against the derivatives of their closed forms (MODEL.md sec. 1 and 3), written
+//! C ABI, against the derivatives of their closed forms (docs/model.md sec. 1 and 3), written
 //! here by hand. Real parameters are differentiated by central differences
 //! (`CENTRAL_STEP`, an error of about 1e-10), one-sided at the end of a declared range.
 #![allow(unsafe_code)]

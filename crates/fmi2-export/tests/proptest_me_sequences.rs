@@ -158,7 +158,7 @@ fn settable_in<M>(v: &Variable<M>, s: S) -> bool {
 /// What the reference knows of one model beyond its variable table.
 trait Spec: Model {
     /// Real parameters that any value in [0.5, 1.5] times their start keeps valid
-    /// (MODEL.md's checks: positive quantities; not the friction pair Fs >= Kc).
+    /// (docs/model.md's checks: positive quantities; not the friction pair Fs >= Kc).
     fn perturbable(name: &str) -> bool;
     /// Indices of the continuous states that fmi2SetContinuousStates always takes as
     /// given (README "Model Exchange": only slaved motor states and a stuck velocity are

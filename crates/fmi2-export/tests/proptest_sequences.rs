@@ -140,7 +140,7 @@ const MAX_PARAMETER: f64 = jointdf_fmus::MAX_PARAMETER;
 /// What the reference knows of one model beyond its variable table (its declared ranges,
 /// causalities and variabilities are read from the table, as an importer reads the XML).
 trait Spec: Model {
-    /// The parameters that make fmi2ExitInitializationMode fail (README, MODEL.md).
+    /// The parameters that make fmi2ExitInitializationMode fail (docs/model.md).
     fn invalid_at_init(v: &Shadow) -> Vec<&'static str>;
     /// The tunable parameters a retune refuses (while stepping).
     fn invalid_at_retune(v: &Shadow) -> Vec<&'static str> {

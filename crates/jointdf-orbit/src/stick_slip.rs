@@ -8,7 +8,7 @@
 //! Error coordinates, `e = q_ref - q` for both joints, the state
 //! `x = [z_t, e_t, v_t, z_o, e_o, v_o]` (`z` the PID's integral of `e`, `v = e'`; `t` the
 //! joint under test, `o` the other). The torques `tau = sat(Kp e + Ki z + Kd v, tau_max)`;
-//! the friction of the joint under test `Kc sgn(q') + Bv q'` while it slips (MODEL.md
+//! the friction of the joint under test `Kc sgn(q') + Bv q'` while it slips (docs/model.md
 //! sec. 2). With the mass matrix `M` at the references (motors locked on the links):
 //!
 //! * **slip** (sign `s = sgn(v_t)`): `M [v_t', v_o'] = [-tau_t - Kc s - Bv v_t, -tau_o]`;
@@ -163,7 +163,7 @@ impl StickSlipLoop {
     }
 
     /// The joint `joint` on the coupled arm `p` linearized at rest at `q2 = q_ref2`
-    /// (MODEL.md sec. 1, no gravity: the loop is odd only without it), the other joint
+    /// (docs/model.md sec. 1, no gravity: the loop is odd only without it), the other joint
     /// rigid under `other`.
     pub fn coupled(
         p: &RobotParams,

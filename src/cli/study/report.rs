@@ -93,7 +93,20 @@ fn claim2(cases: &[CaseResult]) -> Claim {
             continue;
         };
         let any = !c.judged_df().0.is_empty();
-        intersects.push(any);
+        intersects.push(decide::Claim2Fact {
+            stiction: fs
+                > c.parameters
+                    .get(&format!("Kc{}", c.joint))
+                    .copied()
+                    .unwrap_or(fs),
+            intersects: any,
+            df_cycle: stable_lc(c),
+            stick_slip_cycle: c
+                .prediction_stick_slip
+                .as_ref()
+                .map(|p| p.cycles.iter().any(|o| o.stable)),
+            settled_cycle: sim(c) == Class::LimitCycle,
+        });
         // The joint's decoupled inertia and viscous friction, from the case's parameters.
         let (j, b) = (
             c.parameters.get("J_decoupled").copied(),
@@ -118,19 +131,33 @@ fn claim2(cases: &[CaseResult]) -> Claim {
             _ => "linear loop: J or B not recorded".into(),
         };
         lines.push(format!(
-            "{} (Kp {kp}, Ki {ki}, Kd {kd}, Fs {fs}; {linear}): {} intersection(s){}, simulation {}",
+            "{} (Kp {kp}, Ki {ki}, Kd {kd}, Fs {fs}; {linear}): {} intersection(s){}; {}; settled simulation {}",
             c.id,
             c.judged_df().0.len(),
             if stable_lc(c) { ", a stable one" } else { "" },
-            sim(c).as_str()
+            stick_slip_text(c),
+            settled_text(c)
         ));
     }
-    let verdict = decide::claim2(&intersects);
-    let lead = match verdict {
-        Verdict::Confirmed => "Every tuning intersects",
-        Verdict::Refuted => "Not for every tuning",
-        _ => "No friction + PID case",
+    let verdict = decide::claim2_settled(&intersects);
+    let (df_ok, ss_ok) = decide::claim2_theories(&intersects);
+    let says = |ok: Option<bool>| match ok {
+        Some(true) => "predicts every settled class",
+        Some(false) => "misses some settled classes",
+        None => "does not apply",
     };
+    let lead = format!(
+        "{}; the DF {}, the stick-slip map {} (without stiction the settled loops do not \
+         cycle, with stiction they hunt)",
+        match verdict {
+            Verdict::Confirmed => "Every tuning intersects and cycles",
+            Verdict::PartlyConfirmed => "Only one part holds",
+            Verdict::Refuted => "Not every tuning intersects, nor does every loop cycle",
+            Verdict::NotDecided => "No friction + PID case",
+        },
+        says(df_ok),
+        says(ss_ok)
+    );
     Claim {
         number: 2,
         claim: "Friction + PID: the curves always intersect (limit cycle).",
@@ -143,6 +170,78 @@ fn claim2(cases: &[CaseResult]) -> Claim {
         ),
         cases: ids(pid),
     }
+}
+
+/// A friction case's stick-slip prediction in words.
+fn stick_slip_text(c: &CaseResult) -> String {
+    match (&c.prediction_stick_slip, &c.prediction_stick_slip_note) {
+        (Some(p), _) => match p.cycles.first() {
+            Some(o) => format!(
+                "stick-slip map: a {} orbit, a {} rad, T {} s",
+                o.verdict,
+                g(o.amplitude),
+                g(o.period)
+            ),
+            None => format!(
+                "stick-slip map: no orbit{}",
+                p.small_step_ratio
+                    .map(|r| format!(" (steps shrink by |H(e)/e| = {} a stop)", g(r.abs())))
+                    .unwrap_or_default()
+            ),
+        },
+        (None, note) => format!(
+            "stick-slip map: {}",
+            note.as_deref().unwrap_or("not computed")
+        ),
+    }
+}
+
+/// The case table's simulated cell: the class, the settled class, when and on which
+/// window.
+fn settled_cell(sm: &super::Simulation) -> String {
+    let st = &sm.settled;
+    format!(
+        "{} ({}, {} {} s, windows of {} s)",
+        sm.regime.as_str(),
+        st.class.as_str(),
+        if st.settled {
+            "settled by"
+        } else {
+            "not settled by the cap,"
+        },
+        g(st.simulated),
+        g(st.window)
+    )
+}
+
+/// A case's settled simulation in words: its settled class and numbers.
+fn settled_text(c: &CaseResult) -> String {
+    let st = &c.simulation.settled;
+    let cycle = if c.simulation.class == Class::LimitCycle {
+        format!(
+            ", a {} rad, T {} s",
+            g(c.simulation.amplitude),
+            g(std::f64::consts::TAU / c.simulation.frequency)
+        )
+    } else {
+        String::new()
+    };
+    let steps = st
+        .stick_slip
+        .as_ref()
+        .filter(|_| st.class == jointdf::classify::SettledClass::Converging)
+        .map(|x| format!(", steps shrinking by {} a stop", g(x.step_ratio)))
+        .unwrap_or_default();
+    format!(
+        "{}{cycle}{steps} (after {} s{})",
+        st.class.as_str(),
+        g(st.simulated),
+        if st.settled {
+            ""
+        } else {
+            ", not settled by the cap"
+        }
+    )
 }
 
 fn claim3(cases: &[CaseResult]) -> Claim {
@@ -492,7 +591,7 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
             prediction_cell(c),
             rattle_cell(c),
             orbit,
-            sm.regime.as_str(),
+            settled_cell(sm),
             if sm.class == Class::LimitCycle {
                 g(sm.amplitude)
             } else {
@@ -530,7 +629,16 @@ pub fn markdown(r: &Results, figs: &Figures) -> String {
          detrended velocity's zero crossings), diverging (energy or the oscillation about the moving \
          mean growing), irregular (sustained, not periodic), drifting (a sustained oscillation whose \
          mean drifts; `class` irregular), unresolved (faster than the samples resolve; `class` \
-         irregular, no frequency).\n- `results.json` holds every number of \
+         irregular, no frequency).\n- Every co-simulation runs until its motion is settled: the \
+         case's stop time is the first look (two windows of half of it), the run goes on from where it \
+         stopped until two successive windows (each of at least 4 periods of the motion seen) agree on \
+         the class and on amplitude (2 %), frequency (1 %) and mean (10 % of the amplitude), at most \
+         the case's cap; an aperiodic, drifting or diverging motion needs three windows, after 200 s \
+         (a drift one way 600 s). The settled classes (`simulation.settled`): at rest, converging \
+         (e.g. stick-slip steps shrinking), limit cycle, drifting, bounded (chatter at the sampling \
+         limit named, the reference held or not), diverging; `class` is converged, limit_cycle, \
+         irregular (drifting and bounded) or diverging. Two starts are reported bistable only when \
+         they settle on different attractors.\n- `results.json` holds every number of \
          this report."
     );
     s
@@ -870,8 +978,9 @@ pub fn second_start_section(cases: &[CaseResult]) -> String {
         s,
         "\n## A second start near the reference\n\nEvery backlash case under a VSC is \
          co-simulated a second time from {} rad off its reference (the first start is {} rad), \
-         and judged on the same prediction. A different class from the two starts is a loop \
-         with more than one attractor (rest and a rattle inside the play, say): the prediction \
+         and judged on the same prediction. Settled motions of the two starts on different \
+         attractors (rest and a rattle inside the play, say) are a loop with more than one: the \
+         prediction \
          is then checked against the cycle the loop has, whichever start reaches it.\n",
         g(start),
         g(super::Q0)
@@ -910,7 +1019,7 @@ pub fn second_start_section(cases: &[CaseResult]) -> String {
         if s2.simulation.regime == Class::Drifting && a.class_agrees {
             drifting += 1;
         }
-        if s2.simulation.regime != c.simulation.regime {
+        if !s2.same_attractor {
             differ.push(format!("`{}`", c.id));
         }
         let _ = writeln!(
@@ -934,7 +1043,7 @@ pub fn second_start_section(cases: &[CaseResult]) -> String {
         s,
         "\nFrom the second start {matched} of {lcs} limit cycles are matched within 10 % / 30 % by \
          a stable prediction, and {drifting} drifting oscillations by a stable band (the orbit, \
-         its mean inside the band). The two starts end in different regimes for {}: {}.\n",
+         its mean inside the band). The two starts settle on different attractors for {}: {}.\n",
         differ.len(),
         if differ.is_empty() {
             "none".to_string()

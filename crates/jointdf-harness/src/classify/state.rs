@@ -9,7 +9,7 @@
 //! 1. **diverging**: a non-finite value or `|e|` beyond `divergence_limit`;
 //! 2. **converged, at rest**: over the tail, every velocity (link and motor, both joints)
 //!    within `rest_velocity`, every position within `rest_tolerance`, every torque
-//!    steady (spread within 1e-6 of its run's largest `|tau|`) and no impact. The
+//!    steady (spread within 1e-6 of its run's largest `|tau|`, or 1e-9 N.m) and no impact. The
 //!    offset (mean `e` over the tail) is reported only here and for settling (5.);
 //!    at rest but with a torque still changing: **irregular** (it will move again);
 //! 3. **diverging**: the energy grows (last quarter's mean over the first's by more than
@@ -133,6 +133,9 @@ pub struct Evidence {
     pub period_spread: f64,
     /// Whether every velocity, position and torque is steady over the tail.
     pub at_rest: bool,
+    /// Whether every velocity and position is steady over the tail (the torques may
+    /// still change: with `at_rest` false, it will move again).
+    pub still: bool,
 }
 
 /// The verdict of [`classify_state`].
@@ -368,7 +371,7 @@ pub fn classify_state(
         .fold(0.0, f64::max);
     let torque_steady = joints.iter().all(|j| {
         let scale = peak(&j.tau);
-        spread(&slice(&j.tau, ts..n)) <= 1e-6 * scale + 1e-12
+        spread(&slice(&j.tau, ts..n)) <= 1e-6 * scale + 1e-9
     });
     let tail_impacts = joints
         .iter()
@@ -376,6 +379,7 @@ pub fn classify_state(
     let still =
         ev.tail_velocity <= s.rest_velocity && pos_spread <= s.rest_tolerance && !tail_impacts;
     ev.at_rest = still && torque_steady;
+    ev.still = still;
     let offset = mean(&u.e[ts..n]);
     if ev.at_rest {
         let mut v = verdict(
